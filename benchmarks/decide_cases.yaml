@@ -1,0 +1,152 @@
+# Decision test set for the reasoner (core.vlm) and `benchmarks/decide.py`.
+#
+# Each case: {command, scene, expect, skill?, bindings?, missing?, heldout?}
+#   expect: match | compose | request_demo | clarify | reply
+#   At the reasoner's level request_demo is a `no_match` (missing capability) and compose is a
+#   `no_match` plus a composition proposal.
+# `heldout: true` cases were written before any tuning of the embedded reasoner and never tuned on.
+# `library` names a set of skills below (default: seed).
+version: 1
+
+scenes:
+  tabletop:
+    - {label: apple, position: [0.50, -0.20, 0.0375], size: [0.075, 0.075, 0.075]}
+    - {label: plate, position: [0.55, 0.15, 0.012], size: [0.258, 0.258, 0.024]}
+    - {label: potted_meat_can, position: [0.45, 0.00, 0.041], size: [0.050, 0.097, 0.082]}
+    - {label: cracker_box, position: [0.65, -0.05, 0.105], size: [0.060, 0.158, 0.210]}
+    - {label: master_chef_can, position: [0.40, 0.25, 0.0695], size: [0.102, 0.102, 0.139]}
+  ring_station:
+    - {label: bearing_ring, position: [0.45, -0.15, 0.008], size: [0.056, 0.056, 0.016]}
+    - {label: ring_box, position: [0.60, -0.10, 0.015], size: [0.090, 0.090, 0.030]}
+    - {label: measurement_station, position: [0.55, 0.15, 0.055], size: [0.140, 0.140, 0.110]}
+  two_apples:
+    - {label: apple, position: [0.50, -0.20, 0.0375], size: [0.075, 0.075, 0.075]}
+    - {label: apple_2, position: [0.40, -0.05, 0.0375], size: [0.075, 0.075, 0.075]}
+    - {label: plate, position: [0.55, 0.15, 0.012], size: [0.258, 0.258, 0.024]}
+    - {label: cracker_box, position: [0.65, -0.05, 0.105], size: [0.060, 0.158, 0.210]}
+  no_plate:
+    - {label: apple, position: [0.50, -0.20, 0.0375], size: [0.075, 0.075, 0.075]}
+    - {label: potted_meat_can, position: [0.45, 0.00, 0.041], size: [0.050, 0.097, 0.082]}
+    - {label: cracker_box, position: [0.65, -0.05, 0.105], size: [0.060, 0.158, 0.210]}
+  mixed:
+    - {label: apple, position: [0.50, -0.20, 0.0375], size: [0.075, 0.075, 0.075]}
+    - {label: ring_box, position: [0.60, -0.10, 0.015], size: [0.090, 0.090, 0.030]}
+    - {label: bearing_ring, position: [0.45, 0.10, 0.008], size: [0.056, 0.056, 0.016]}
+    - {label: potted_meat_can, position: [0.40, 0.00, 0.041], size: [0.050, 0.097, 0.082]}
+    - {label: plate, position: [0.55, 0.20, 0.012], size: [0.258, 0.258, 0.024]}
+
+cases:
+  # --- pick_and_place, tabletop
+  - {command: "put the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "pick up the apple and place it on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "place the apple onto the dish", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "move the apple to the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "can you put the red apple on the plate?", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "please take the apple and set it on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "bring the fruit over to the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "put the meat can on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {command: "place the spam onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {command: "put the apple in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {command: "put the apple into the master chef can", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: master_chef_can}}
+  - {command: "lift the apple and lay it on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "get the apple onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "carry the apple to the dish", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "relocate the apple onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "deposit the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "put the coffee can on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: master_chef_can, target: plate}}
+  - {command: "Put the apple on the plate.", scene: mixed, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  # --- pick_and_place, new objects (generalisation)
+  - {command: "put the ring in the box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {command: "place the bearing ring into the ring box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {command: "move the bearing to the ring box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {command: "put the ring in the ring box", scene: mixed, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {command: "put the apple in the ring box", scene: mixed, expect: match, skill: pick_and_place, bindings: {object: apple, target: ring_box}}
+  - {command: "put the ring on the plate", scene: mixed, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: plate}}
+  - {command: "put the second apple on the plate", scene: two_apples, expect: match, skill: pick_and_place, bindings: {object: apple_2, target: plate}}
+  - {command: "put apple 2 in the cracker box", scene: two_apples, expect: match, skill: pick_and_place, bindings: {object: apple_2, target: cracker_box}}
+  # --- pick_and_pour
+  - {command: "pour the potted meat can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "pour the meat can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "pick up the spam and pour it into the box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "empty the potted meat into the crackers", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "pour the master chef can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {command: "pour the meat can into the master chef can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {command: "dump the spam into the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {command: "fill the cracker box with the meat can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "pour the contents of the spam can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "tip the master chef can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {command: "pour the meat can into the box", scene: no_plate, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "pour the spam into the ring box", scene: mixed, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: ring_box}}
+  # --- unknown actions -> request a demonstration
+  - {command: "insert the ring into the station", scene: ring_station, expect: request_demo, missing: insert}
+  - {command: "insert the bearing ring onto the shaft of the measurement station", scene: ring_station, expect: request_demo, missing: insert}
+  - {command: "fit the ring onto the measurement station", scene: ring_station, expect: request_demo, missing: insert}
+  - {command: "stack the meat can on the cracker box", scene: tabletop, expect: request_demo, missing: stack}
+  - {command: "stack the cans", scene: tabletop, expect: request_demo, missing: stack}
+  - {command: "wipe the plate", scene: tabletop, expect: request_demo, missing: wipe}
+  - {command: "clean the table", scene: tabletop, expect: request_demo, missing: wipe}
+  - {command: "open the master chef can", scene: tabletop, expect: request_demo, missing: open}
+  - {command: "screw the lid onto the coffee can", scene: tabletop, expect: request_demo, missing: screw}
+  - {command: "push the cracker box to the left", scene: tabletop, expect: request_demo, missing: push}
+  - {command: "throw the apple", scene: tabletop, expect: request_demo, missing: throw}
+  - {command: "shake the meat can", scene: tabletop, expect: request_demo, missing: shake}
+  - {command: "cut the apple in half", scene: tabletop, expect: request_demo, missing: cut}
+  - {command: "rotate the cracker box by ninety degrees", scene: tabletop, expect: request_demo, missing: rotate}
+  - {command: "hand me the apple", scene: tabletop, expect: request_demo, missing: hand over}
+  - {command: "stir the master chef can", scene: tabletop, expect: request_demo, missing: stir}
+  - {command: "flip the plate over", scene: tabletop, expect: request_demo, missing: rotate}
+  - {command: "pull the plate towards me", scene: tabletop, expect: request_demo, missing: pull}
+  # --- composition: no single seed skill pours and then places
+  - {command: "pour the meat can into the cracker box and then put it on the plate", scene: tabletop, expect: compose, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
+  - {command: "empty the spam into the box and place it on the plate afterwards", scene: tabletop, expect: compose, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
+  # --- clarify: object not in view or ambiguous
+  - {command: "put the banana on the plate", scene: tabletop, expect: clarify}
+  - {command: "put the apple on the plate", scene: no_plate, expect: clarify}
+  - {command: "place the apple in the bowl", scene: tabletop, expect: clarify}
+  - {command: "pour the can into the cracker box", scene: tabletop, expect: clarify}
+  - {command: "put the apple in the box", scene: mixed, expect: match, skill: pick_and_place, bindings: {object: apple, target: ring_box}}
+  - {command: "move the apple to the cracker box", scene: two_apples, expect: clarify}
+  - {command: "pour the orange juice into the cracker box", scene: tabletop, expect: clarify}
+  - {command: "put the ring in the box", scene: tabletop, expect: clarify}
+  - {command: "put the apple on the mug", scene: tabletop, expect: clarify}
+  - {command: "put the apple", scene: tabletop, expect: clarify}
+  # --- reply: small talk and questions
+  - {command: "hello", scene: tabletop, expect: reply}
+  - {command: "hi robot", scene: tabletop, expect: reply}
+  - {command: "what can you do?", scene: tabletop, expect: reply}
+  - {command: "which skills do you have?", scene: ring_station, expect: reply}
+  - {command: "what do you see?", scene: tabletop, expect: reply}
+  - {command: "thanks!", scene: tabletop, expect: reply}
+  - {command: "good job", scene: tabletop, expect: reply}
+  - {command: "who are you?", scene: tabletop, expect: reply}
+  - {command: "how are you today?", scene: tabletop, expect: reply}
+  - {command: "what objects are on the table?", scene: mixed, expect: reply}
+  - {command: "goodbye", scene: tabletop, expect: reply}
+  - {command: "help", scene: tabletop, expect: reply}
+
+heldout:
+  - {heldout: true, command: "could you set the apple down on the dish please", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, command: "grab the apple and drop it onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, command: "transfer the fruit to the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, command: "I'd like the apple moved onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, command: "could you move the fruit into the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, command: "tip the spam into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, command: "empty the meat can into the box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, command: "decant the contents of the potted meat can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, command: "pour the coffee can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {heldout: true, command: "fill the master chef can with the contents of the spam can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, command: "place the bearing in its box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, command: "drop the ring into the purple box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, command: "mount the bearing ring onto the measurement station", scene: ring_station, expect: request_demo, missing: insert}
+  - {heldout: true, command: "slide the ring over the shaft", scene: ring_station, expect: request_demo, missing: insert}
+  - {heldout: true, command: "unscrew the coffee can", scene: tabletop, expect: request_demo, missing: screw}
+  - {heldout: true, command: "wipe down the plate", scene: tabletop, expect: request_demo, missing: wipe}
+  - {heldout: true, command: "stack the meat can on top of the cracker box", scene: tabletop, expect: request_demo, missing: stack}
+  - {heldout: true, command: "open the cracker box", scene: tabletop, expect: request_demo, missing: open}
+  - {heldout: true, command: "push the apple toward the plate", scene: tabletop, expect: request_demo, missing: push}
+  - {heldout: true, command: "put the banana on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, command: "pour the can into the box", scene: tabletop, expect: clarify}
+  - {heldout: true, command: "put the apple on the plate", scene: two_apples, expect: clarify}
+  - {heldout: true, command: "hey there, how's it going?", scene: tabletop, expect: reply}
+  - {heldout: true, command: "what are you able to do?", scene: tabletop, expect: reply}
+  - {heldout: true, command: "thank you, that was great", scene: tabletop, expect: reply}

@@ -1,0 +1,107 @@
+"""Learning a skill: raw recordings on disk first, then frames, schema, TP-KMP, library."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from core.assistant.events import Event
+from core.assistant.frames import recording_frames
+from core.perception.types import DetectedObject, Observation
+from core.robot.recording import Recording
+from core.tpkmp import TPKMP, Demonstration
+from core.vlm.motion import summarize
+from core.vlm.reasoner import Reasoner
+from core.vlm.schema import SkillSchema
+from skill_library.library import SkillLibrary
+from skill_library.skill import Skill, make_provenance
+
+__all__ = ["MAX_DEMOS", "MIN_DEMOS", "LearningError", "fit_model", "learn_skill", "unique_name"]
+
+MIN_DEMOS = 2
+MAX_DEMOS = 5
+
+
+class LearningError(ValueError):
+    """The demonstrations cannot make a skill (too few, no frames, inconsistent objects)."""
+
+
+def observation_of(recording: Recording) -> Observation:
+    """The scene a recording started in, as an observation (ground truth at demonstration)."""
+    return Observation([DetectedObject(o["label"], o["position"], o["quaternion"], o["size"],
+                                       1.0, "truth") for o in recording.objects])
+
+
+def unique_name(library: SkillLibrary, name: str) -> str:
+    """``name``, or ``name_2``, ``name_3``, ... if taken."""
+    if name not in library:
+        return name
+    k = 2
+    while f"{name}_{k}" in library:
+        k += 1
+    return f"{name}_{k}"
+
+
+def fit_model(recordings: list[Recording], schema: SkillSchema, **hyper) -> TPKMP:
+    """Train the TP-KMP of ``schema``'s frames (roles bound to its default objects)."""
+    roles = {role: schema.parameters[role].object for role in schema.object_order}
+    demos = []
+    for i, rec in enumerate(recordings):
+        try:
+            frames = recording_frames(rec.objects, roles)
+        except KeyError as exc:
+            raise LearningError(f"demonstration {i + 1}: {exc.args[0]}") from exc
+        demos.append(Demonstration(rec.time, rec.position, rec.quaternion, rec.gripper, frames))
+    return TPKMP.fit(demos, frames=list(schema.object_order), **hyper)
+
+
+def learn_skill(
+    recordings: list[Recording],
+    library: SkillLibrary,
+    reasoner: Reasoner,
+    *,
+    name_hint: str | None = None,
+    scene: str = "",
+    emit: Callable[[Event], None] | None = None,
+    hyper: dict | None = None,
+) -> Skill:
+    """Turn 2-5 demonstrations into a skill in ``library``.
+
+    The raw recordings are written to the library before training, so a failure later (or a
+    crash) loses nothing. Raises :class:`LearningError` with a clear reason on bad input.
+    """
+    emit = emit or (lambda e: None)
+    n = len(recordings)
+    if n < MIN_DEMOS:
+        raise LearningError(f"a skill needs at least {MIN_DEMOS} demonstrations; got {n}")
+    if n > MAX_DEMOS:
+        raise LearningError(f"at most {MAX_DEMOS} demonstrations are used; got {n}")
+    motion = summarize(recordings)
+    if not motion.frames:
+        raise LearningError("the demonstrations show no interaction with any object "
+                            "(no grasp, release or approach): nothing to learn a frame from")
+    obs = observation_of(recordings[0])
+    schema = reasoner.write_schema(motion, obs, name_hint=name_hint)
+    schema, fixes = reasoner.verify_schema(schema, motion, obs)
+    for fix in fixes:
+        emit(Event("info", f"schema check: {fix}", {"fix": fix}))
+    name = unique_name(library, schema.skill_name)
+    if name != schema.skill_name:
+        schema = SkillSchema.from_dict({**schema.to_dict(), "skill_name": name})
+    library.save_recordings(name, recordings)
+    t0 = time.perf_counter()
+    model = fit_model(recordings, schema, **(hyper or {}))
+    seconds = time.perf_counter() - t0
+    emit(Event("skill_trained", f"trained **{name}** on {n} demonstrations in {seconds:.2f} s "
+               f"(frames: {', '.join(schema.object_order)})",
+               {"skill": name, "frames": list(schema.object_order), "seconds": seconds,
+                "motion": motion.to_dict()}))
+    demonstrator = str(recordings[0].meta.get("demonstrator", "unknown"))
+    skill = Skill(name, model, schema, list(recordings),
+                  make_provenance(scene=scene or str(recordings[0].meta.get("scene", "")),
+                                  demonstrator=demonstrator, n_demos=n,
+                                  hyperparameters=dict(hyper or {})))
+    library.add(skill, overwrite=True)
+    emit(Event("skill_added", f"added **{name}** to the library: {schema.explanation}",
+               {"skill": name, "schema": schema.to_dict()}))
+    return skill

@@ -1,0 +1,354 @@
+"""The assistant: one object that owns the scene, perception, library and reasoner, and turns
+chat lines into events. The TUI, ``clasp run`` and the evaluation suites all drive this class.
+"""
+
+from __future__ import annotations
+
+import shlex
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from core.assistant.decision import Decision, decide
+from core.assistant.events import Event
+from core.assistant.frames import frames_for
+from core.assistant.learn import learn_skill
+from core.perception.types import Observation
+from core.vlm.reasoner import Reasoner, make_reasoner
+from skill_library.library import SkillLibrary
+from skill_library.skill import Skill
+
+__all__ = ["SCRIPTED_TASKS", "Assistant"]
+
+YES = {"yes", "y", "ok", "okay", "sure", "yes please", "go ahead", "do it", "please do"}
+NO = {"no", "n", "nope", "cancel", "not now", "no thanks"}
+
+SCRIPTED_TASKS = {
+    # missing capability -> (scripted demonstrator task, its roles in mention order)
+    "insert": ("insert", ("ring", "station")),
+    "pour": ("pick_and_pour", ("source", "target")),
+    "place": ("pick_and_place", ("pick", "place")),
+    "grasp": ("pick", ("pick",)),
+}
+"""What the scripted demonstrator can show when the user says "yes" headless."""
+
+
+class Assistant:
+    """CLASP's headless core.
+
+    Parameters
+    ----------
+    library : SkillLibrary, path or None
+        The skill library (None: the default one, created with the seed skills if missing).
+    scene : str
+        Workcell scene name (``tabletop``, ``ring_station``).
+    seed : int or None
+        Scene randomisation seed (None: the nominal layout).
+    perception : str
+        ``truth``, ``vision`` or ``manual``.
+    reasoner : str or Reasoner
+        Backend name or instance.
+    emit : callable(Event) or None
+        Receives every event as it happens (the TUI posts them as messages).
+    """
+
+    def __init__(self, library: SkillLibrary | str | Path | None = None, scene: str = "tabletop",
+                 seed: int | None = None, perception: str = "truth",
+                 reasoner: str | Reasoner | None = "embedded",
+                 emit: Callable[[Event], None] | None = None, cameras: int = 1,
+                 scene_file: str | None = None) -> None:
+        self.library = library if isinstance(library, SkillLibrary) else \
+            SkillLibrary.ensure(library)
+        self.reasoner: Reasoner = make_reasoner(reasoner or "embedded") \
+            if not hasattr(reasoner, "match") else reasoner
+        self.scene_name = scene
+        self.seed = seed
+        self.perception_mode = perception
+        self.cameras = cameras
+        self.scene_file = scene_file
+        self.symmetric_frames = True
+        self.world = None
+        self.pending: Decision | None = None
+        self.pending_command: str | None = None
+        self.last_decision: Decision | None = None
+        self.last_observation: Observation | None = None
+        self.last_outcome: dict | None = None
+        self.events: list[Event] = []
+        self._sink = emit
+        self._rng = np.random.default_rng(0 if seed is None else seed)
+
+    # ------------------------------------------------------------------ events
+    def emit(self, kind: str, message: str, **data) -> Event:
+        ev = Event(kind, message, data)
+        self.events.append(ev)
+        if self._sink is not None:
+            self._sink(ev)
+        return ev
+
+    def _emit_event(self, ev: Event) -> None:
+        self.events.append(ev)
+        if self._sink is not None:
+            self._sink(ev)
+
+    # ------------------------------------------------------------------ world
+    def ensure_world(self):
+        """The simulated workcell, built on first use."""
+        if self.world is None:
+            self.load_scene(self.scene_name, self.seed)
+        return self.world
+
+    def load_scene(self, name: str, seed: int | None = None) -> None:
+        from core.robot.scenes import make_scene
+        from core.robot.world import World
+
+        spec = make_scene(name, seed)
+        if self.world is not None:
+            self.world.close()
+        self.world = World(seed=0 if seed is None else seed)
+        self.world.load_scene(spec)
+        self.scene_name, self.seed = name, seed
+        self.emit("info", f"scene **{name}**" + (f" (seed {seed})" if seed is not None else "")
+                  + ": " + ", ".join(spec.labels()), scene=name, seed=seed,
+                  objects=spec.labels())
+
+    def close(self) -> None:
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+
+    # ------------------------------------------------------------------ perception
+    def observe(self) -> Observation:
+        """Perceive the scene in the current mode and emit an ``observation`` event."""
+        from core.perception import Perception
+
+        if self.perception_mode == "manual":
+            if not self.scene_file:
+                raise ValueError("manual perception needs a scene file: /perception manual FILE")
+            obs = Perception(mode="manual").observe(scene_file=self.scene_file)
+        else:
+            world = self.ensure_world()
+            obs = Perception(mode=self.perception_mode, cameras=self.cameras).observe(world=world)
+        self.last_observation = obs
+        self.emit("observation", "I see " + (", ".join(
+            f"`{o.label}`" for o in obs.objects) or "no objects") + f" ({self.perception_mode}).",
+            objects=[o.to_dict() for o in obs.objects], source=self.perception_mode,
+            image_path=obs.image_path)
+        return obs
+
+    # ------------------------------------------------------------------ chat
+    def handle(self, text: str, should_stop: Callable[[], bool] | None = None) -> list[Event]:
+        """Process one chat line (a command, a slash command, or the answer to a request).
+
+        Returns the events emitted while handling it (they also went to ``emit``).
+        """
+        start = len(self.events)
+        line = text.strip()
+        try:
+            if not line or line.startswith("#"):
+                return []
+            if line.startswith("/"):
+                self._slash(line)
+            elif self.pending is not None:
+                self._answer(line, should_stop)
+            else:
+                self.command(line, should_stop)
+        except Exception as exc:  # every failure becomes an error event, nothing is lost
+            self.emit("error", f"{type(exc).__name__}: {exc}", reason=str(exc),
+                      type=type(exc).__name__)
+        return self.events[start:]
+
+    def decide(self, command: str, observation: Observation | None = None) -> Decision:
+        obs = observation if observation is not None else self.observe()
+        d = decide(command, obs, self.library, self.reasoner)
+        self.last_decision = d
+        data = d.to_dict()
+        self.emit("decision", d.message, **data)
+        if d.composition is not None:
+            self.emit("compatibility", _verdict_line(d.composition), **d.composition)
+        return d
+
+    def command(self, command: str, should_stop: Callable[[], bool] | None = None) -> Decision:
+        """Decide and, for a match or a composition, execute."""
+        d = self.decide(command)
+        if d.decision == "reply":
+            self.emit("reply", d.message, text=d.message)
+        elif d.decision == "clarify":
+            self.emit("clarify", d.message, question=d.message)
+        elif d.decision == "request_demo":
+            self.pending, self.pending_command = d, command
+            self.emit("demo_request", d.message, missing=d.missing, message=d.message,
+                      command=command)
+        elif d.decision == "compose":
+            self.library.add(d.composed, overwrite=True)
+            self.emit("skill_added", f"added composed skill **{d.composed.name}**",
+                      skill=d.composed.name, schema=d.composed.schema.to_dict(),
+                      parents=d.composed.provenance.get("parents", []))
+            self.execute(d.composed, d.bindings, should_stop)
+        else:
+            self.execute(self.library.load(d.skill), d.bindings, should_stop)
+        return d
+
+    def _answer(self, line: str, should_stop) -> None:
+        request, command = self.pending, self.pending_command
+        answer = line.lower().strip(" .!")
+        if answer in NO:
+            self.pending = self.pending_command = None
+            self.emit("reply", "OK, I won't learn it now.", text="cancelled")
+            return
+        if answer not in YES:
+            self.pending = self.pending_command = None
+            self.command(line, should_stop)
+            return
+        self.pending = self.pending_command = None
+        self.teach_scripted(request.missing or "", command or "")
+        self.emit("info", f"retrying: {command}", command=command)
+        self.command(command, should_stop)
+
+    # ------------------------------------------------------------------ learning
+    def scripted_roles(self, missing: str, command: str) -> tuple[str, dict[str, str]]:
+        """The scripted demonstrator task and its objects for a missing capability."""
+        from core.vlm.grounding import parse_command
+
+        if missing not in SCRIPTED_TASKS:
+            raise ValueError(f"the scripted demonstrator cannot show {missing!r}; "
+                             "teach it by teleoperation in the app")
+        task, roles = SCRIPTED_TASKS[missing]
+        obs = self.last_observation or self.observe()
+        p = parse_command(command, obs.labels())
+        labels = [m.candidates[0] for m in p.mentions if m.candidates]
+        if len(labels) < len(roles):
+            raise ValueError(f"to demonstrate {missing} I need {len(roles)} objects named in the "
+                             f"command; found {labels or 'none'}")
+        return task, dict(zip(roles, labels, strict=False))
+
+    def teach_scripted(self, missing: str, command: str, n: int = 4) -> Skill:
+        """Record ``n`` scripted demonstrations of the missing capability and learn the skill."""
+        from core.robot.demonstrator import demonstration_set
+
+        task, objects = self.scripted_roles(missing, command)
+        self.emit("info", f"recording {n} scripted demonstrations of **{task}** "
+                  f"({', '.join(f'{k}={v}' for k, v in objects.items())})", task=task, n=n)
+        recs = []
+        seed = int(self._rng.integers(1_000_000))
+        for i, rec in enumerate(demonstration_set(task, n=n, seed=seed, **objects)):
+            recs.append(rec)
+            self.emit("demo_recorded", f"demonstration {i + 1}/{n} recorded "
+                      f"({rec.duration:.1f} s)", index=i + 1, of=n, duration=rec.duration)
+        return self.learn(recs, name_hint=None)
+
+    def learn(self, recordings, name_hint: str | None = None) -> Skill:
+        return learn_skill(recordings, self.library, self.reasoner, name_hint=name_hint,
+                           scene=self.scene_name, emit=self._emit_event)
+
+    # ------------------------------------------------------------------ execution
+    def trajectory(self, skill: Skill, bindings: dict[str, str], observation: Observation,
+                   samples_per_second: float = 50.0):
+        """The skill's trajectory for the bound objects' current poses."""
+        frames = frames_for(observation, bindings, symmetric=self.symmetric_frames)
+        T = max(100, int(skill.duration * samples_per_second))
+        return skill.model.predict(frames, np.linspace(0.0, 1.0, T))
+
+    def execute(self, skill: Skill, bindings: dict[str, str],
+                should_stop: Callable[[], bool] | None = None) -> dict:
+        """Generate the trajectory for the current poses, run it, judge it by physics."""
+        from core.robot.execute import execute_trajectory
+
+        obs = self.last_observation or self.observe()
+        world = self.ensure_world()
+        traj = self.trajectory(skill, bindings, obs)
+        self.emit("execution", f"executing **{skill.name}** ({traj.duration:.1f} s)",
+                  skill=skill.name, phase="start", fraction=0.0, bindings=bindings)
+        last = [0.0]
+
+        def progress(f: float) -> None:
+            if f - last[0] >= 0.1 or f >= 1.0:
+                last[0] = f
+                self.emit("execution", f"{skill.name}: {100 * f:.0f}%", skill=skill.name,
+                          phase="progress", fraction=float(f))
+
+        t0 = time.perf_counter()
+        result = execute_trajectory(world, traj.phase * traj.duration, traj.position,
+                                    traj.quaternion, traj.gripper, progress=progress,
+                                    should_stop=should_stop)
+        self.emit("execution", f"{skill.name} finished in {time.perf_counter() - t0:.1f} s "
+                  f"wall ({result.reason})", skill=skill.name, phase="end", fraction=1.0,
+                  ok=bool(result.ok), reason=result.reason)
+        outcome = judge(world, skill, bindings, result)
+        self.last_outcome = outcome
+        self.last_observation = None  # the world moved
+        word = "succeeded" if outcome["success"] else "failed"
+        self.emit("outcome", f"**{word}**: {outcome['reason']}", **outcome)
+        return outcome
+
+    # ------------------------------------------------------------------ slash commands
+    def _slash(self, line: str) -> None:
+        argv = shlex.split(line[1:])
+        cmd, args = argv[0].lower(), argv[1:]
+        if cmd == "scene":
+            seed = None
+            if "--seed" in args:
+                i = args.index("--seed")
+                seed = int(args[i + 1])
+                del args[i:i + 2]
+            if not args:
+                raise ValueError("usage: /scene NAME [--seed N]")
+            self.load_scene(args[0], seed)
+        elif cmd == "perception":
+            if not args or args[0] not in ("vision", "manual", "truth"):
+                raise ValueError("usage: /perception vision|manual|truth [SCENE_FILE]")
+            self.perception_mode = args[0]
+            if args[0] == "manual" and len(args) > 1:
+                self.scene_file = args[1]
+            if len(args) > 1 and args[0] == "vision":
+                self.cameras = int(args[1])
+            self.emit("info", f"perception: {self.perception_mode}", mode=self.perception_mode)
+        elif cmd == "library":
+            if not args:
+                raise ValueError("usage: /library DIR")
+            self.library = SkillLibrary.ensure(args[0])
+            self.emit("info", f"library: {self.library.root} ({len(self.library)} skills)",
+                      library=str(self.library.root))
+        elif cmd == "symmetry":
+            self.symmetric_frames = not args or args[0] in ("on", "true", "1")
+            self.emit("info", f"symmetric frame choice: {self.symmetric_frames}",
+                      symmetric=self.symmetric_frames)
+        elif cmd in ("skills", "help"):
+            names = ", ".join(self.library.names()) or "none"
+            self.emit("reply", f"skills: {names}. Commands: /scene NAME [--seed N], "
+                      "/perception vision|manual|truth, /library DIR, /symmetry on|off.",
+                      text=names)
+        else:
+            raise ValueError(f"unknown command /{cmd}; try /help")
+
+
+def judge(world, skill: Skill, bindings: dict[str, str], result) -> dict:
+    """Physics-judged success of an execution, by the skill's goal phase."""
+    from core.robot import checks
+
+    phases = skill.schema.phases()
+    goal = next((p for p in reversed(phases) if p in ("place", "pour", "insert")), "grasp")
+    roles = [p.frame_role for p in skill.schema.primitive_skills]
+    first, last = bindings[roles[0]], bindings[roles[-1]]
+    if not result.ok:
+        return {"success": False, "reason": f"execution stopped: {result.reason}", "goal": goal,
+                "checks": {}}
+    if goal == "place":
+        c = checks.placed_on(world, first, last)
+    elif goal == "pour":
+        c = checks.poured(world, first, last)
+    elif goal == "insert":
+        held = bindings.get(roles[0]) if len(set(roles)) > 1 else None
+        c = checks.inserted(world, held or first, last)
+    else:
+        c = checks.grasped(world, first)
+    return {"success": bool(c.ok), "reason": c.reason, "goal": goal,
+            "checks": {goal: {"ok": bool(c.ok), "reason": c.reason}}}
+
+
+def _verdict_line(comp: dict) -> str:
+    parts = " + ".join(f"{p['skill']}.{p['frame']}" for p in comp["parts"])
+    rep = comp.get("report", {})
+    why = rep.get("reason", "")
+    return f"compatibility of {parts}: **{'holds' if comp['compatible'] else 'fails'}**. {why}"

@@ -1,0 +1,179 @@
+"""Vision mode: objects, 6-D poses and confidences from RGB-D frames and the calibration alone.
+
+Pipeline: :func:`~core.perception.segmentation.segment` splits each frame into colour clusters
+above the measured table plane; each cluster gets a label from its colour (white/grey clusters from
+their footprint: a wide flat disc is the plate, a small flat one the bearing ring, anything else is
+ignored), its pose from :func:`~core.perception.fitting.fit_pose`; fits of one label that overlap
+(fragments of one object, or the same object seen by two cameras) are merged and refitted on the
+union of their points. The confidence comes from the projective check of the final model against
+every camera's depth: it falls when the depth contradicts the model or when most of the model is
+hidden.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from core.perception.cameras import Camera, RGBDImage
+from core.perception.fitting import Fit, Support, canonical_yaw, fit_pose, verify
+from core.perception.segmentation import NEUTRAL, Cluster, segment
+from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject
+from core.robot.objects import model_for
+
+__all__ = ["Candidate", "confidence", "detect", "name_instances", "yaw_quaternion"]
+
+
+@dataclass
+class Candidate:
+    """One hypothesised object before thresholding.
+
+    Attributes
+    ----------
+    label : str
+        Catalogue label (no instance suffix).
+    clusters : list of Cluster
+    fit : Fit
+    support : Support or None
+    """
+
+    label: str
+    clusters: list[Cluster]
+    fit: Fit
+    support: Support | None = None
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    """Quaternion ``[x, y, z, w]`` of a rotation about z, shape (4,)."""
+    return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+
+
+def confidence(support: Support, fit: Fit) -> float:
+    """Confidence in [0, 1] from the projective check and the ICP inlier fraction.
+
+    Full marks need at least 80 % of the unhidden model confirmed by depth, 90 % of the observed
+    points on the model, and a third of the model's camera-facing surface in view; an object seen
+    only through a small gap scores low, an object whose fitted model is contradicted by the depth
+    (a wrong label or a wrong pose) scores near zero.
+    """
+    consistent = np.clip((support.consistency - 0.5) / 0.3, 0.0, 1.0)
+    seen = np.clip(support.visibility / 0.33, 0.0, 1.0)
+    inliers = np.clip((fit.inliers - 0.5) / 0.4, 0.0, 1.0)
+    return float(consistent * seen * inliers)
+
+
+def _neutral_label(points: np.ndarray, table_z: float) -> str | None:
+    """Plate, bearing ring or nothing, from the footprint and height of a white/grey cluster."""
+    (_, _), (a, b), _ = cv2.minAreaRect((points[:, :2] * 1000.0).astype(np.float32))
+    extent = max(a, b) / 1000.0
+    height = float(np.ptp(points[:, 2]))
+    plate, ring = model_for("plate"), model_for("bearing_ring")
+    if 0.6 * plate.size[0] < extent < 1.15 * plate.size[0] and height < 1.6 * plate.size[2]:
+        return "plate"
+    if 0.5 * ring.size[0] < extent < 1.3 * ring.size[0] and height < 1.8 * ring.size[2]:
+        return "bearing_ring"
+    return None
+
+
+def _observed(clusters: list[Cluster], n_cameras: int) -> list[np.ndarray]:
+    """Points of some clusters grouped by camera: a list of arrays (N_c, 3), one per camera."""
+    return [
+        np.vstack([c.points for c in clusters if c.camera == k] or [np.empty((0, 3))])
+        for k in range(n_cameras)
+    ]
+
+
+def _groups(cands: list[Candidate], reach: float) -> list[list[Candidate]]:
+    """Connected groups of candidates whose fitted centres are within ``reach`` in x-y."""
+    parent = list(range(len(cands)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i in range(len(cands)):
+        for j in range(i + 1, len(cands)):
+            if np.linalg.norm(cands[i].fit.position[:2] - cands[j].fit.position[:2]) < reach:
+                parent[root(i)] = root(j)
+    roots = sorted({root(i) for i in range(len(cands))})
+    return [[c for i, c in enumerate(cands) if root(i) == r] for r in roots]
+
+
+def _merge(cands: list[Candidate], cameras: list[Camera], table_z: float) -> list[Candidate]:
+    """Join candidates of one label whose fitted centres are closer than the object could be."""
+    out: list[Candidate] = []
+    for label in sorted({c.label for c in cands}):
+        group = [c for c in cands if c.label == label]
+        w, d, _ = model_for(label).size
+        for members in _groups(group, 0.6 * min(w, d)):
+            if len(members) == 1:
+                out.append(members[0])
+                continue
+            clusters = [c for m in members for c in m.clusters]
+            fit = fit_pose(label, _observed(clusters, len(cameras)), cameras, table_z)
+            out.append(Candidate(label, clusters, fit))
+    return out
+
+
+def name_instances(objects: list[DetectedObject]) -> list[DetectedObject]:
+    """Suffix repeated labels in place (``apple``, ``apple_2``, ...), ordered by x then y."""
+    objects.sort(key=lambda o: (o.label, round(float(o.position[0]), 4), float(o.position[1])))
+    seen: dict[str, int] = {}
+    for o in objects:
+        seen[o.label] = seen.get(o.label, 0) + 1
+        if seen[o.label] > 1:
+            o.label = f"{o.label}_{seen[o.label]}"
+    return objects
+
+
+def detect(
+    images: list[RGBDImage],
+    threshold: float = CONFIDENCE_THRESHOLD,
+    table_prior: float = 0.0,
+    keep_all: bool = False,
+) -> list[DetectedObject]:
+    """Detect, label and localise catalogue objects in calibrated RGB-D frames.
+
+    Parameters
+    ----------
+    images : list of RGBDImage
+        One frame per camera (their ``camera`` carries the calibration).
+    threshold : float
+        Detections with a lower confidence are dropped.
+    table_prior : float
+        Expected table height (m).
+    keep_all : bool
+        Keep low-confidence detections too (for diagnostics).
+
+    Returns
+    -------
+    list of DetectedObject
+        ``source="vision"``; instance-suffixed labels; canonical orientations for symmetric
+        objects; the catalogue size of the fitted model.
+    """
+    cameras = [im.camera for im in images]
+    clusters, table_z = segment(images, table_prior)
+    cands: list[Candidate] = []
+    for cl in clusters:
+        label = cl.colour if cl.colour != NEUTRAL else _neutral_label(cl.points, table_z)
+        if label is None:
+            continue
+        fit = fit_pose(label, _observed([cl], len(cameras)), cameras, table_z)
+        cands.append(Candidate(label, [cl], fit))
+    cands = _merge(cands, cameras, table_z)
+    depths = [im.depth for im in images]
+    found: list[DetectedObject] = []
+    for c in cands:
+        c.support = verify(c.label, c.fit.position, c.fit.yaw, depths, cameras)
+        conf = confidence(c.support, c.fit)
+        if conf < threshold and not keep_all:
+            continue
+        m = model_for(c.label)
+        yaw = canonical_yaw(c.fit.yaw, m.symmetry)
+        found.append(DetectedObject(c.label, c.fit.position, yaw_quaternion(yaw), m.size,
+                                    confidence=conf, source="vision"))
+    return name_instances(found)

@@ -1,0 +1,140 @@
+"""The simulated Franka Panda: PyBullet body under torque control plus its pinocchio model.
+
+The URDF is loaded with ``URDF_USE_INERTIA_FROM_FILE`` (so PyBullet and pinocchio share inertias), the
+default velocity motors of the arm joints are disabled and link damping is zeroed: the arm moves only
+under the torques a controller applies each 1 ms step. The fingers are position-controlled with a force
+limit (the Panda gripper is a separate force-limited device).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+
+from core.robot.model import N_ARM, PANDA_URDF, Kinematics, PandaModel
+
+__all__ = ["FINGER_FORCE", "GRIPPER_MAX", "HOME", "Arm"]
+
+HOME = np.array([0.0, -0.5, 0.0, -2.3, 0.0, 1.8, np.pi / 4])
+"""Home configuration: TCP about 0.47 m ahead of the base, 0.35 m above the table, pointing down."""
+GRIPPER_MAX = 0.08
+FINGER_FORCE = 30.0
+"""Force limit of each finger (N) when closing."""
+FINGER_FRICTION = 1.5
+_ARM_JOINTS = list(range(N_ARM))
+_FINGERS = [9, 10]
+HAND_LINK = 8
+TCP_LINK = 11
+
+
+class Arm:
+    """The Panda in one PyBullet client.
+
+    Attributes
+    ----------
+    body : int
+        PyBullet body id.
+    model : PandaModel
+        Pinocchio model on the same URDF.
+    q, dq : ndarray, shape (9,)
+        Joint positions and velocities read by :meth:`read` (7 arm joints, 2 fingers).
+    tau : ndarray, shape (7,)
+        The torques applied at the last :meth:`apply` (after clipping).
+    """
+
+    def __init__(self, client: int, q0: np.ndarray = HOME) -> None:
+        self.client = client
+        self.body = p.loadURDF(PANDA_URDF, [0, 0, 0], useFixedBase=True,
+                               flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        self.model = PandaModel()
+        self.effort = self.model.effort.copy()
+        self.velocity_limit = self.model.velocity_limit.copy()
+        for j in range(p.getNumJoints(self.body, physicsClientId=client)):
+            p.changeDynamics(self.body, j, linearDamping=0.0, angularDamping=0.0,
+                             jointDamping=0.0, physicsClientId=client)
+        p.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0,
+                         physicsClientId=client)
+        for f in _FINGERS:
+            p.changeDynamics(self.body, f, lateralFriction=FINGER_FRICTION,
+                             spinningFriction=0.01, physicsClientId=client)
+        self.q = np.zeros(9)
+        self.dq = np.zeros(9)
+        self.tau = np.zeros(N_ARM)
+        self.gripper_command = GRIPPER_MAX
+        self.reset(q0)
+
+    # ----------------------------------------------------------------- state
+    def reset(self, q: np.ndarray = HOME, gripper: float = GRIPPER_MAX) -> None:
+        """Teleport the joints (only for set-up) and open the gripper to ``gripper`` metres."""
+        c = self.client
+        for j, v in zip(_ARM_JOINTS, q):
+            p.resetJointState(self.body, j, float(v), 0.0, physicsClientId=c)
+        for f in _FINGERS:
+            p.resetJointState(self.body, f, gripper / 2, 0.0, physicsClientId=c)
+        p.setJointMotorControlArray(self.body, _ARM_JOINTS, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * N_ARM, physicsClientId=c)
+        self.set_gripper(gripper)
+        self.read()
+
+    def read(self) -> None:
+        """Read joint positions and velocities from PyBullet into :attr:`q`, :attr:`dq`."""
+        states = p.getJointStates(self.body, _ARM_JOINTS + _FINGERS, physicsClientId=self.client)
+        for i, s in enumerate(states):
+            self.q[i] = s[0]
+            self.dq[i] = s[1]
+
+    def kinematics(self) -> Kinematics:
+        """Read the state and evaluate the model at it."""
+        self.read()
+        return self.model.kinematics(self.q, self.dq)
+
+    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """TCP position (3,) and quaternion ``[x, y, z, w]`` (4,) from the model at the current q."""
+        self.read()
+        pos, R = self.model.fk(self.q)
+        return pos, rot_to_quat(R)
+
+    # --------------------------------------------------------------- actuation
+    def apply(self, tau: np.ndarray) -> np.ndarray:
+        """Apply arm torques (7,), clipped to the URDF effort limits; returns the applied torques."""
+        self.tau = np.clip(tau, -self.effort, self.effort)
+        p.setJointMotorControlArray(self.body, _ARM_JOINTS, p.TORQUE_CONTROL,
+                                    forces=self.tau.tolist(), physicsClientId=self.client)
+        return self.tau
+
+    def set_gripper(self, width: float, force: float = FINGER_FORCE) -> None:
+        """Command the finger opening (m): below 0.04 closes fully with ``force`` per finger."""
+        self.gripper_command = float(np.clip(width, 0.0, GRIPPER_MAX))
+        target = 0.0 if self.gripper_command < 0.04 else self.gripper_command / 2
+        p.setJointMotorControlArray(self.body, _FINGERS, p.POSITION_CONTROL,
+                                    targetPositions=[target, target], forces=[force, force],
+                                    positionGains=[0.05, 0.05], physicsClientId=self.client)
+
+    @property
+    def gripper_width(self) -> float:
+        """Measured finger opening (m), from the last :meth:`read`."""
+        return float(self.q[7] + self.q[8])
+
+    @property
+    def gripper_closed(self) -> bool:
+        return self.gripper_command < 0.04
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) -> unit quaternion ``[x, y, z, w]`` (4,) with w >= 0."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
+                      (R[1, 0] - R[0, 1]) / s, 0.25 * s])
+    else:
+        i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        q = np.zeros(4)
+        q[i] = 0.25 * s
+        q[j] = (R[j, i] + R[i, j]) / s
+        q[k] = (R[k, i] + R[i, k]) / s
+        q[3] = (R[k, j] - R[j, k]) / s
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0 else -q

@@ -1,0 +1,106 @@
+"""Catalogue of the workcell objects: geometry, mass, appearance and symmetry.
+
+Pure data shared by the simulation (which builds bodies from it) and by perception (which knows each
+object's appearance and model, as a trained detector would). Dimensions and masses follow the YCB
+objects the paper uses; the bearing ring, its box and the measurement station are CLASP's own.
+
+Conventions
+-----------
+``size`` is the bounding-box extent ``[w, h, d]`` along the object's own x, y and z axes, in metres;
+z is the object's up axis and the body origin is the centre of its bounding box. ``symmetry`` is
+``"none"``, ``"z2"`` (180 degrees about z), ``"z4"`` (90 degrees about z), ``"z"`` (any angle about z)
+or ``"full"`` (a sphere).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = ["OBJECTS", "ObjectModel", "base_label", "model_for"]
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """One object type of the workcell.
+
+    Attributes
+    ----------
+    label : str
+        snake_case semantic label.
+    shape : str
+        ``sphere``, ``cylinder``, ``box``, ``open_box`` (container, open top), ``open_cylinder``
+        (container, open top), ``ring`` (annulus), ``station`` (base block with a vertical shaft).
+    size : tuple of float, shape (3,)
+        Bounding-box extents along the object's x, y, z (m).
+    mass : float
+        Mass in kg (empty, for containers).
+    rgba : tuple of float, shape (4,)
+        Main colour.
+    symmetry : str
+        See the module docstring.
+    params : dict
+        Shape-specific extra dimensions (wall thickness, inner radius, shaft radius, ...), metres.
+    container : bool
+        Open at the top; can hold particles (pour source or target).
+    """
+
+    label: str
+    shape: str
+    size: tuple[float, float, float]
+    mass: float
+    rgba: tuple[float, float, float, float]
+    symmetry: str = "none"
+    params: dict = field(default_factory=dict)
+    container: bool = False
+    graspable: bool = True
+
+    @property
+    def height(self) -> float:
+        return self.size[2]
+
+
+OBJECTS: dict[str, ObjectModel] = {
+    m.label: m
+    for m in [
+        ObjectModel("apple", "sphere", (0.075, 0.075, 0.075), 0.068, (0.80, 0.08, 0.08, 1),
+                    symmetry="full"),
+        ObjectModel("plate", "cylinder", (0.258, 0.258, 0.024), 0.279, (0.92, 0.92, 0.88, 1),
+                    symmetry="z", graspable=False),
+        ObjectModel("potted_meat_can", "open_box", (0.050, 0.097, 0.082), 0.120,
+                    (0.10, 0.30, 0.85, 1), symmetry="z2", params={"wall": 0.004},
+                    container=True),
+        ObjectModel("cracker_box", "open_box", (0.060, 0.158, 0.210), 0.180,
+                    (0.95, 0.75, 0.10, 1), symmetry="z2", params={"wall": 0.004},
+                    container=True),
+        ObjectModel("master_chef_can", "open_cylinder", (0.102, 0.102, 0.139), 0.150,
+                    (0.00, 0.60, 0.60, 1), symmetry="z", params={"wall": 0.004},
+                    container=True),
+        ObjectModel("bearing_ring", "ring", (0.056, 0.056, 0.016), 0.090,
+                    (0.62, 0.62, 0.68, 1), symmetry="z",
+                    params={"inner_radius": 0.0155, "outer_radius": 0.028}),
+        ObjectModel("ring_box", "open_box", (0.090, 0.090, 0.030), 0.150,
+                    (0.50, 0.20, 0.60, 1), symmetry="z4", params={"wall": 0.005},
+                    container=True, graspable=False),
+        ObjectModel("measurement_station", "station", (0.140, 0.140, 0.110), 2.0,
+                    (0.15, 0.45, 0.20, 1), symmetry="z4",
+                    params={"base_height": 0.040, "shaft_radius": 0.0145,
+                            "shaft_height": 0.070, "shaft_rgba": (0.75, 0.75, 0.78, 1)},
+                    graspable=False),
+    ]
+}
+
+
+def base_label(label: str) -> str:
+    """Strip an instance suffix: ``apple_2`` -> ``apple``; ``apple`` stays."""
+    head, sep, tail = label.rpartition("_")
+    if sep and tail.isdigit() and head in OBJECTS:
+        return head
+    return label
+
+
+def model_for(label: str) -> ObjectModel:
+    """The catalogue entry of a (possibly suffixed) label; KeyError names the label if unknown."""
+    key = base_label(label)
+    if key not in OBJECTS:
+        raise KeyError(f"unknown object label {label!r}; known: {', '.join(sorted(OBJECTS))}")
+    return OBJECTS[key]

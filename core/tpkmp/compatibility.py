@@ -1,0 +1,164 @@
+"""Can two local KMPs (from different skills) be fused? The paper's Eq. 1, made decidable.
+
+Rules (per phase sample ``s`` and compared dimension ``d``, ``sd`` = predicted std):
+
+* ``a`` wins ``d`` if ``sd_a < sd_b - tau``; ``b`` wins ``d`` if ``sd_b < sd_a - tau``; else a tie.
+* ``a`` dominates ``s`` iff it wins at least one dimension and ``b`` wins none (ties are allowed:
+  two equally certain, or equally uncertain, dimensions do not decide); symmetrically for ``b``;
+  ``conflict`` iff both win some dimension; ``none`` iff every dimension ties.
+* Compatible iff there is no conflict sample, each KMP dominates at least one region, and the
+  ``none`` samples are at most ``max_none`` of the phase.
+* The worst margin is the minimum over dominated samples of (the smallest std difference among the
+  dimensions the owner wins) minus ``tau``; NaN when no sample is dominated.
+
+By default only the pose dimensions 0..5 are compared: the gripper passes through every frame
+unchanged, so it cannot tell frames apart (``dims=`` overrides).
+
+References
+----------
+The CLASP paper, Eq. 1 (margin ``tau = 0.01``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.tpkmp.kmp import KMP
+
+__all__ = ["CompatibilityReport", "Region", "compatibility"]
+
+POSE_DIMS = (0, 1, 2, 3, 4, 5)
+
+
+@dataclass(frozen=True)
+class Region:
+    """A maximal run of samples with one owner: ``"a"``, ``"b"``, ``"none"`` or ``"conflict"``."""
+
+    start: float
+    end: float
+    owner: str
+
+
+@dataclass
+class CompatibilityReport:
+    """Result of :func:`compatibility`.
+
+    Attributes
+    ----------
+    phase : ndarray, shape (S,)
+    owner : ndarray of str, shape (S,)
+        ``"a"``, ``"b"``, ``"none"`` or ``"conflict"`` per sample.
+    regions : list of Region
+    worst_margin : float
+    compatible : bool
+    reason : str
+    std_a, std_b : ndarray, shape (S, len(dims))
+        Standard deviations compared.
+    dims : tuple of int
+    tau : float
+    """
+
+    phase: np.ndarray
+    owner: np.ndarray
+    regions: list[Region]
+    worst_margin: float
+    compatible: bool
+    reason: str
+    std_a: np.ndarray = field(repr=False)
+    std_b: np.ndarray = field(repr=False)
+    dims: tuple = POSE_DIMS
+    tau: float = 0.01
+
+    def __bool__(self) -> bool:
+        return self.compatible
+
+    def fraction(self, owner: str) -> float:
+        """Fraction of phase samples with this owner."""
+        return float(np.mean(self.owner == owner))
+
+
+def _regions(phase: np.ndarray, owner: np.ndarray) -> list[Region]:
+    cuts = np.flatnonzero(owner[1:] != owner[:-1]) + 1
+    starts = np.concatenate([[0], cuts])
+    ends = np.concatenate([cuts - 1, [len(owner) - 1]])
+    return [Region(float(phase[s]), float(phase[e]), str(owner[s])) for s, e in zip(starts, ends, strict=True)]
+
+
+def compatibility(
+    a: KMP,
+    b: KMP,
+    tau: float = 0.01,
+    *,
+    dims: tuple[int, ...] | None = None,
+    max_none: float = 0.25,
+    phase: np.ndarray | int = 200,
+) -> CompatibilityReport:
+    """Check whether the phase splits into regions each dominated by exactly one KMP.
+
+    Parameters
+    ----------
+    a, b : KMP
+        Local KMPs (e.g. ``skill.local("object")``), same output dimension.
+    tau : float
+        Required std margin (data units: metres, radians).
+    dims : tuple of int, optional
+        Output dimensions compared; default the pose dimensions 0..5.
+    max_none : float
+        Largest allowed fraction of undominated samples.
+    phase : array (S,) or int
+        Phase samples; an int means ``linspace(0, 1, S)``.
+
+    Returns
+    -------
+    CompatibilityReport
+    """
+    phase = np.linspace(0.0, 1.0, phase) if np.ndim(phase) == 0 else np.asarray(phase, float)
+    dims = tuple(POSE_DIMS if dims is None else dims)
+    sd = []
+    for kmp in (a, b):
+        _, cov = kmp.predict(phase)
+        var = np.diagonal(cov, axis1=1, axis2=2)[:, list(dims)]
+        sd.append(np.sqrt(np.clip(var, 0.0, None)))
+    sd_a, sd_b = sd
+    diff = sd_b - sd_a  # > tau: a wins; < -tau: b wins
+    a_wins, b_wins = diff > tau, -diff > tau
+    any_a, any_b = a_wins.any(axis=1), b_wins.any(axis=1)
+    owner = np.full(len(phase), "none", dtype=object)
+    owner[any_a & ~any_b] = "a"
+    owner[any_b & ~any_a] = "b"
+    owner[any_a & any_b] = "conflict"
+    owner = owner.astype(str)
+
+    margins = np.full(len(phase), np.nan)
+    for who, wins, sign in (("a", a_wins, 1.0), ("b", b_wins, -1.0)):
+        rows = owner == who
+        if rows.any():
+            won = np.where(wins[rows], sign * diff[rows], np.inf)
+            margins[rows] = won.min(axis=1) - tau
+    worst = float(np.nanmin(margins)) if np.isfinite(margins).any() else float("nan")
+
+    regions = _regions(phase, owner)
+    n_conflict = int(np.sum(owner == "conflict"))
+    none_frac = float(np.mean(owner == "none"))
+    if n_conflict:
+        first = next(r for r in regions if r.owner == "conflict")
+        ok, reason = False, (
+            f"dimensions disagree on {n_conflict} of {len(phase)} phase samples "
+            f"(first conflict at s = {first.start:.2f}..{first.end:.2f})"
+        )
+    elif not (owner == "a").any() or not (owner == "b").any():
+        missing = "a" if not (owner == "a").any() else "b"
+        ok, reason = False, (
+            f"{missing} never dominates: its std is never lower than the other's by more than "
+            f"tau = {tau:g}"
+        )
+    elif none_frac > max_none:
+        ok, reason = False, (
+            f"no KMP dominates {100 * none_frac:.0f}% of the phase (allowed {100 * max_none:.0f}%)"
+        )
+    else:
+        spans = ", ".join(f"{r.owner} {r.start:.2f}..{r.end:.2f}" for r in regions if r.owner != "none")
+        ok, reason = True, f"regions {spans}; worst margin {worst:.4f}"
+    return CompatibilityReport(phase, owner, regions, worst, ok, reason, sd_a, sd_b, dims, tau)

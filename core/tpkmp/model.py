@@ -1,0 +1,299 @@
+"""Task-parameterized KMP: one local KMP per frame, fused by a product of Gaussians.
+
+References
+----------
+Y. Huang, L. Rozo, J. Silverio, D. G. Caldwell, "Kernelized movement primitives", IJRR 2019,
+Sec. 5 (task-parameterized KMP).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.tpkmp.alignment import align_indices
+from core.tpkmp.data import Demonstration, Trajectory
+from core.tpkmp.fusion import fuse_poses, local_to_world
+from core.tpkmp.gmm import GMM
+from core.tpkmp.kmp import KMP
+from core.tpkmp.poses import (
+    Frame,
+    continuous,
+    quat_conjugate,
+    quat_log,
+    quat_mean,
+    quat_multiply,
+    quat_normalize,
+)
+from core.tpkmp.serial import check_array, check_version
+
+__all__ = ["DEFAULTS", "TPKMP"]
+
+TPKMP_VERSION = 1
+
+DEFAULTS: dict = {
+    "n_components": 12,
+    "n_reference": 100,
+    "kernel": "rbf",
+    "length_scale": 0.05,
+    "lambda_mean": 1.0,
+    "lambda_cov": 5.0,
+    "cov_scale": "auto",
+    "gmm_reg": 1e-6,
+    "gmm_init": "time",
+    "gmm_samples": 200,
+    "dtw_samples": 200,
+    "dtw_band": 0.25,
+    "fusion_iterations": 3,
+}
+"""Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
+
+``cov_scale="auto"`` replaces KMP's ``N / lambda_cov`` by the factor that makes the predicted
+variances at the reference phases match the GMR variances (geometric mean over points and
+dimensions), so standard deviations are in the units of the data and ``tau`` in
+:func:`~core.tpkmp.compatibility.compatibility` means metres / radians. ``None`` keeps
+``N / lambda_cov``; a float sets it.
+"""
+
+
+def _interp_rows(x: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Rows of ``x`` (H, D) at fractional indices ``idx`` (n,), linear; returns (n, D)."""
+    lo = np.clip(np.floor(idx).astype(int), 0, len(x) - 1)
+    hi = np.minimum(lo + 1, len(x) - 1)
+    t = (idx - lo)[:, None]
+    return (1.0 - t) * x[lo] + t * x[hi]
+
+
+def _local_kmp(s: np.ndarray, xi: np.ndarray, hyper: dict) -> KMP:
+    """GMM over (s, xi), GMR at N phases, KMP on that reference database."""
+    gmm = GMM.fit(
+        np.column_stack([s, xi]), hyper["n_components"], hyper["gmm_init"], hyper["gmm_reg"]
+    )
+    s_ref = np.linspace(0.0, 1.0, int(hyper["n_reference"]))
+    mu, sigma = gmm.regress(s_ref)
+    sigma = sigma + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
+    auto = hyper["cov_scale"] == "auto"
+    kmp = KMP.from_reference(
+        s_ref,
+        mu,
+        sigma,
+        kernel=hyper["kernel"],
+        length_scale=hyper["length_scale"],
+        lambda_mean=hyper["lambda_mean"],
+        lambda_cov=hyper["lambda_cov"],
+        cov_scale=None if auto else hyper["cov_scale"],
+    )
+    if auto:
+        kmp = kmp.calibrated()
+    return kmp
+
+
+@dataclass
+class TPKMP:
+    """A task-parameterized KMP with outputs ``[position (3), rotation vector (3), gripper (1)]``.
+
+    Attributes
+    ----------
+    frame_names : list of str
+        Role names of the frames, in fusion order.
+    kmps : dict of str to KMP
+        The local KMP of each frame.
+    aux : dict of str to ndarray, shape (4,)
+        The local auxiliary quaternion of each frame: local orientation ``aux * exp(r)``.
+    duration : float
+        Mean demonstration duration, seconds (the default execution time).
+    hyper : dict
+        Fit hyperparameters (plain data).
+    composition_report : CompatibilityReport, list or None
+        Set by :func:`~core.tpkmp.composition.compose`.
+    """
+
+    frame_names: list[str]
+    kmps: dict[str, KMP]
+    aux: dict[str, np.ndarray]
+    duration: float
+    hyper: dict = field(default_factory=dict)
+    composition_report: object = None
+
+    @classmethod
+    def fit(
+        cls, demos: list[Demonstration], frames: list[str] | None = None, **hyper
+    ) -> TPKMP:
+        """Learn from demonstrations.
+
+        Each demo is projected into every frame (``xi_p = A_p^-1 (xi - b_p)``); demos are aligned
+        by DTW on the concatenated local positions and the gripper (invariant to where the world
+        frame is) onto the demo of median length, giving a common phase; then per frame a GMM /
+        GMR gives the reference database of one local KMP.
+
+        Parameters
+        ----------
+        demos : list of Demonstration
+            Two or more is typical; one works.
+        frames : list of str, optional
+            Frame role names to use; default all frames of the first demo.
+        **hyper
+            Overrides of :data:`DEFAULTS`.
+        """
+        unknown = set(hyper) - set(DEFAULTS)
+        if unknown:
+            raise TypeError(f"unknown hyperparameters: {sorted(unknown)}")
+        if not demos:
+            raise ValueError("demos: need at least one demonstration")
+        hp = {**DEFAULTS, **hyper}
+        names = list(frames) if frames is not None else list(demos[0].frames)
+        if not names:
+            raise ValueError("frames: need at least one frame")
+        for i, demo in enumerate(demos):
+            missing = [n for n in names if n not in demo.frames]
+            if missing:
+                raise KeyError(f"demonstration {i} has no frame {missing[0]!r}")
+        local = [
+            {n: d.frames[n].to_local(d.position, d.quaternion) for n in names} for d in demos
+        ]
+        features = [
+            np.column_stack([*(loc[n][0] for n in names), d.gripper])
+            for loc, d in zip(local, demos, strict=True)
+        ]
+        ref, indices = align_indices(
+            features, max_samples=int(hp["dtw_samples"]), band=float(hp["dtw_band"])
+        )
+        h_ref = len(indices[ref])
+        grid = np.linspace(0.0, h_ref - 1, min(h_ref, int(hp["gmm_samples"])))
+        phase = grid / max(h_ref - 1, 1)
+        kmps, aux = {}, {}
+        for n in names:
+            pos, quat, grip = [], [], []
+            for loc, d, idx in zip(local, demos, indices, strict=True):
+                at = np.interp(grid, np.arange(h_ref), idx)
+                pos.append(_interp_rows(loc[n][0], at))
+                quat.append(quat_normalize(_interp_rows(continuous(loc[n][1]), at)))
+                grip.append(_interp_rows(d.gripper[:, None], at))
+            quats = np.concatenate(quat)
+            aux[n] = quat_mean(quats)
+            rot = quat_log(quat_multiply(quat_conjugate(aux[n])[None], quats))
+            xi = np.column_stack([np.concatenate(pos), rot, np.concatenate(grip)])
+            kmps[n] = _local_kmp(np.tile(phase, len(demos)), xi, hp)
+        duration = float(np.mean([d.duration for d in demos]))
+        return cls(names, kmps, aux, duration, hp)
+
+    def local(self, name: str) -> KMP:
+        """The local KMP of frame ``name``."""
+        if name not in self.kmps:
+            raise KeyError(f"no frame {name!r}; this model has frames {self.frame_names}")
+        return self.kmps[name]
+
+    def _phase(self, phase) -> np.ndarray:
+        if phase is None:
+            phase = max(2, round(self.duration * 100.0) + 1)
+        if np.ndim(phase) == 0:
+            return np.linspace(0.0, 1.0, int(phase))
+        return np.asarray(phase, dtype=float).reshape(-1)
+
+    def _mapped(self, frames: dict[str, Frame], phase: np.ndarray) -> list[tuple]:
+        out = []
+        for name in self.frame_names:
+            if name not in frames:
+                raise KeyError(
+                    f"missing frame {name!r}: predict needs frames {self.frame_names}, "
+                    f"got {sorted(frames)}"
+                )
+            mean, cov = self.kmps[name].predict(phase)
+            out.append(local_to_world(frames[name], self.aux[name], mean, cov))
+        return out
+
+    def predict_locals(
+        self, frames: dict[str, Frame], phase=None
+    ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Each frame's local prediction mapped into the world (for plots and checks).
+
+        Returns
+        -------
+        dict of str to (mean, cov)
+            ``mean`` (T, 7): world position, world rotation vector ``log(q)``, gripper;
+            ``cov`` (T, 7, 7): world-aligned covariance (orientation ``q' = exp(w) * q``).
+        """
+        phase = self._phase(phase)
+        out = {}
+        for name, (p, q, g, c) in zip(self.frame_names, self._mapped(frames, phase), strict=True):
+            out[name] = (np.column_stack([p, quat_log(q), g]), c)
+        return out
+
+    def predict(self, frames: dict[str, Frame], phase=None) -> Trajectory:
+        """Fused trajectory for the current frames.
+
+        Parameters
+        ----------
+        frames : dict of str to Frame
+            One Frame per name in ``frame_names`` (extra entries are ignored).
+        phase : array (T,), int or None
+            Phases in [0, 1]; an int T means ``linspace(0, 1, T)``; None samples at 100 Hz over
+            ``duration``.
+
+        Raises
+        ------
+        KeyError
+            Naming a missing frame.
+        """
+        phase = self._phase(phase)
+        mapped = self._mapped(frames, phase)
+        p, q, g, c = (np.stack(x) for x in zip(*mapped, strict=True))
+        pos, quat, grip, cov = fuse_poses(p, q, g, c, int(self.hyper.get("fusion_iterations", 3)))
+        return Trajectory(phase, pos, continuous(quat), grip, cov, self.duration)
+
+    def to_dict(self) -> dict:
+        """Plain data (lists, floats, strings) with a format version; see :meth:`from_dict`."""
+        return {
+            "format": "clasp-tpkmp",
+            "version": TPKMP_VERSION,
+            "frame_names": list(self.frame_names),
+            "duration": float(self.duration),
+            "hyper": _plain(self.hyper),
+            "locals": {
+                n: {"aux_quaternion": self.aux[n].tolist(), "kmp": self.kmps[n].to_dict()}
+                for n in self.frame_names
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> TPKMP:
+        """Rebuild from :meth:`to_dict` output (refits the Cholesky factors).
+
+        Raises
+        ------
+        ValueError
+            Unknown version or missing / wrongly shaped field, naming it.
+        """
+        check_version(data, TPKMP_VERSION, "tpkmp")
+        try:
+            names = [str(n) for n in data["frame_names"]]
+            duration = float(data["duration"])
+            locals_ = data["locals"]
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"tpkmp: missing or invalid field {exc}") from exc
+        kmps, aux = {}, {}
+        for n in names:
+            entry = locals_.get(n) if isinstance(locals_, dict) else None
+            if entry is None:
+                raise ValueError(f"tpkmp.locals.{n}: missing")
+            if "aux_quaternion" not in entry or "kmp" not in entry:
+                raise ValueError(f"tpkmp.locals.{n}: needs aux_quaternion and kmp")
+            aux[n] = check_array(f"tpkmp.locals.{n}.aux_quaternion", entry["aux_quaternion"], (4,))
+            kmps[n] = KMP.from_dict(entry["kmp"], where=f"tpkmp.locals.{n}.kmp")
+            if kmps[n].n_outputs != 7:
+                raise ValueError(f"tpkmp.locals.{n}.kmp.mu: expected 7 outputs")
+        return cls(names, kmps, aux, duration, dict(data.get("hyper") or {}))
+
+
+def _plain(value):
+    """Recursively convert numpy scalars / arrays to plain Python data."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value

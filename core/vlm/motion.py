@@ -1,0 +1,352 @@
+"""Motion features of demonstrations: what the end effector did, relative to which objects.
+
+From one or more :class:`~core.robot.recording.Recording` this finds the grasp and release events
+(gripper closing / opening), the object nearest the TCP at the grasp, the object the TCP is above
+at the release, tilts of the tool axis while above a container (pour), slow precise vertical
+descents onto a shaft-like object (insert) and where objects end up. The result, a
+:class:`MotionSummary`, decides the skill's action type and its frames (ordered roles bound to the
+objects the end effector interacted with).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from core.robot.objects import OBJECTS, base_label
+from core.robot.recording import Recording
+
+__all__ = [
+    "INSERT_SPEED",
+    "TILT_POUR",
+    "FrameChoice",
+    "MotionEvent",
+    "MotionSummary",
+    "summarize",
+]
+
+TILT_POUR = np.deg2rad(45.0)
+"""Tool-axis tilt (rad) away from the start orientation that counts as pouring."""
+INSERT_SPEED = 0.06
+"""Maximum mean descent speed (m/s) of a precise insertion."""
+INSERT_LATERAL = 0.006
+"""Maximum lateral spread (m) of the TCP during a precise insertion descent."""
+ABOVE_MARGIN = 0.03
+"""Horizontal margin (m) beyond an object's half footprint that still counts as 'above' it."""
+
+ROLES = {
+    "pick_and_place": ("object", "target"),
+    "pick_and_pour": ("source", "target"),
+    "insert": ("ring", "station"),
+    "pick": ("object",),
+}
+
+
+@dataclass
+class MotionEvent:
+    """A detected event: ``kind`` in {grasp, release, tilt, descent}, at ``phase`` in [0, 1]."""
+
+    kind: str
+    phase: float
+    label: str | None
+    detail: str = ""
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "phase": round(self.phase, 4), "label": self.label,
+                "detail": self.detail}
+
+
+@dataclass
+class FrameChoice:
+    """One frame of the skill: its role, the object label and why it was chosen."""
+
+    role: str
+    label: str
+    reason: str
+
+    def to_dict(self) -> dict:
+        return {"role": self.role, "label": self.label, "reason": self.reason}
+
+
+@dataclass
+class MotionSummary:
+    """What the demonstrations show.
+
+    Attributes
+    ----------
+    action : str
+        ``pick_and_place``, ``pick_and_pour``, ``insert``, ``pick`` or ``unknown``.
+    frames : list of FrameChoice
+        Ordered roles (grasped object first); ``len(frames) <= number of objects``.
+    events : list of MotionEvent
+        Events of the first demonstration, phases in [0, 1].
+    evidence : list of str
+        Human-readable reasons, one per finding.
+    max_tilt : float
+        Largest tool-axis tilt (rad) seen while grasping, median over demonstrations.
+    placed_on : dict of str to str
+        For moved objects, what each ended resting on (first demonstration).
+    n_demos : int
+    sizes : dict of str to tuple of float
+        Bounding-box size of each object in the first demonstration.
+    """
+
+    action: str
+    frames: list[FrameChoice]
+    events: list[MotionEvent] = field(default_factory=list)
+    evidence: list[str] = field(default_factory=list)
+    max_tilt: float = 0.0
+    placed_on: dict[str, str] = field(default_factory=dict)
+    n_demos: int = 0
+    sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+
+    @property
+    def labels(self) -> list[str]:
+        return [f.label for f in self.frames]
+
+    def to_dict(self) -> dict:
+        return {
+            "action": self.action,
+            "frames": [f.to_dict() for f in self.frames],
+            "events": [e.to_dict() for e in self.events],
+            "evidence": list(self.evidence),
+            "max_tilt": round(self.max_tilt, 4),
+            "placed_on": dict(self.placed_on),
+            "n_demos": self.n_demos,
+        }
+
+
+@dataclass
+class _Demo:
+    """Per-recording findings."""
+
+    action: str
+    grasped: str | None
+    target: str | None
+    events: list[MotionEvent]
+    evidence: list[str]
+    tilt: float
+    placed_on: dict[str, str]
+
+
+def summarize(recordings: list[Recording]) -> MotionSummary:
+    """Summarise demonstrations of one skill.
+
+    Parameters
+    ----------
+    recordings : list of Recording
+        At least one; findings are put to a majority vote across them.
+
+    Returns
+    -------
+    MotionSummary
+    """
+    if not recordings:
+        raise ValueError("summarize needs at least one recording")
+    demos = [_analyse(r) for r in recordings]
+    action = Counter(d.action for d in demos).most_common(1)[0][0]
+    agree = [d for d in demos if d.action == action]
+    grasped = _vote([d.grasped for d in agree])
+    target = _vote([d.target for d in agree if d.target != grasped])
+    frames: list[FrameChoice] = []
+    roles = ROLES.get(action, ("object", "target"))
+    n_obj = len(recordings[0].objects)
+    if grasped is not None:
+        frames.append(FrameChoice(roles[0], grasped, _reason_grasp(agree, grasped)))
+    if target is not None and len(roles) > 1 and len(frames) < n_obj:
+        frames.append(FrameChoice(roles[1], target, _reason_target(action, agree, target)))
+    evidence = list(demos[0].evidence)
+    if len(demos) > 1:
+        evidence.append(f"{len(agree)}/{len(demos)} demonstrations agree on {action}")
+    sizes = {o["label"]: tuple(o["size"]) for o in recordings[0].objects}
+    return MotionSummary(action=action, frames=frames, events=demos[0].events, evidence=evidence,
+                         max_tilt=float(np.median([d.tilt for d in demos])),
+                         placed_on=demos[0].placed_on, n_demos=len(demos), sizes=sizes)
+
+
+# ---------------------------------------------------------------------- one demonstration
+def _analyse(rec: Recording) -> _Demo:
+    H = len(rec)
+    phase = (rec.time - rec.time[0]) / max(rec.duration, 1e-9)
+    objects = rec.objects
+    events: list[MotionEvent] = []
+    evidence: list[str] = []
+    closed = _closed_mask(rec.gripper)
+    grasps = [i for i in range(1, H) if closed[i] and not closed[i - 1]]
+    releases = [i for i in range(1, H) if closed[i - 1] and not closed[i]]
+    grasped = target = None
+    i_g = i_r = None
+    if grasps and objects:
+        i_g = grasps[0]
+        dists = {o["label"]: float(np.linalg.norm(rec.position[i_g] - o["position"]))
+                 for o in objects}
+        grasped = min(dists, key=dists.get)
+        events.append(MotionEvent("grasp", float(phase[i_g]), grasped,
+                                  f"gripper closed {dists[grasped] * 100:.1f} cm from it"))
+        evidence.append(f"grasp at phase {phase[i_g]:.2f}: nearest object {grasped} "
+                        f"({dists[grasped] * 100:.1f} cm)")
+        later = [i for i in releases if i > i_g]
+        i_r = later[0] if later else None
+    others = [o for o in objects if o["label"] != grasped]
+    end = i_r if i_r is not None else H - 1
+    # tilt of the tool axis away from its start direction while grasping
+    tilt = np.zeros(H)
+    if i_g is not None:
+        R = Rotation.from_quat(rec.quaternion)
+        z = R.apply([0.0, 0.0, 1.0])
+        tilt = np.arccos(np.clip(z @ z[0], -1.0, 1.0))
+        tilt[:i_g] = 0.0
+        tilt[end + 1:] = 0.0
+    max_tilt = float(tilt.max()) if H else 0.0
+    action = "unknown"
+    if i_g is not None and max_tilt > TILT_POUR:
+        i_t = int(np.argmax(tilt))
+        under = _above(rec.position[i_t], others, containers_only=True)
+        if under is not None:
+            target, action = under, "pick_and_pour"
+            events.append(MotionEvent("tilt", float(phase[i_t]), under,
+                                      f"tool tilted {np.rad2deg(max_tilt):.0f} deg"))
+            evidence.append(f"tilt of {np.rad2deg(max_tilt):.0f} deg at phase {phase[i_t]:.2f} "
+                            f"above the container {under}: pour")
+        else:
+            evidence.append(f"tilt of {np.rad2deg(max_tilt):.0f} deg but above no container")
+    if action == "unknown" and i_g is not None:
+        station = _insert_descent(rec, phase, i_g, end, others, events, evidence)
+        if station is not None:
+            target, action = station, "insert"
+    if action == "unknown" and i_g is not None:
+        if i_r is not None:
+            under = _above(rec.position[i_r], others)
+            how = "above"
+            if under is None and others:
+                under = min(others, key=lambda o: _hdist(rec.position[i_r], o))["label"]
+                how = "closest to"
+            target = under
+            action = "pick_and_place" if under is not None else "pick"
+            events.append(MotionEvent("release", float(phase[i_r]), under, f"TCP {how} it"))
+            evidence.append(f"release at phase {phase[i_r]:.2f} with the TCP {how} {under}")
+        else:
+            action = "pick"
+            evidence.append("the gripper never reopened: pick only")
+    if i_r is not None and action != "pick_and_place":
+        events.append(MotionEvent("release", float(phase[i_r]), target, "gripper opened"))
+    if i_g is None:
+        evidence.append("the gripper never closed: no grasp")
+    placed_on = _placed_on(rec)
+    if grasped in placed_on and action == "pick_and_place" and placed_on[grasped] != target:
+        evidence.append(f"{grasped} ended on {placed_on[grasped]}, not {target}: using the end "
+                        "scene")
+        target = placed_on[grasped]
+    events.sort(key=lambda e: e.phase)
+    return _Demo(action, grasped, target, events, evidence, max_tilt, placed_on)
+
+
+def _closed_mask(g: np.ndarray) -> np.ndarray:
+    """Gripper closed (True) per sample, thresholded midway with 1 cm minimum swing; shape (H,)."""
+    lo, hi = float(g.min()), float(g.max())
+    if hi - lo < 0.01:
+        return np.zeros(g.shape, dtype=bool)
+    return g < 0.5 * (lo + hi)
+
+
+def _hdist(p: np.ndarray, o: dict) -> float:
+    return float(np.linalg.norm(np.asarray(p[:2]) - np.asarray(o["position"][:2])))
+
+
+def _above(p: np.ndarray, objects: list[dict], containers_only: bool = False) -> str | None:
+    """The object whose footprint (plus margin) the point is above, nearest first."""
+    best, best_d = None, np.inf
+    for o in objects:
+        if containers_only and not _is_container(o["label"]):
+            continue
+        top = o["position"][2] + 0.5 * o["size"][2]
+        d = _hdist(p, o)
+        if p[2] > top - 0.01 and d < 0.5 * max(o["size"][:2]) + ABOVE_MARGIN and d < best_d:
+            best, best_d = o["label"], d
+    return best
+
+
+def _is_container(label: str) -> bool:
+    model = OBJECTS.get(base_label(label))
+    return bool(model and model.container)
+
+
+def _is_shaft(o: dict) -> bool:
+    model = OBJECTS.get(base_label(o["label"]))
+    if model is not None:
+        return model.shape == "station"
+    return False
+
+
+def _insert_descent(rec: Recording, phase: np.ndarray, i_g: int, end: int, others: list[dict],
+                    events: list[MotionEvent], evidence: list[str]) -> str | None:
+    """A slow, laterally precise descent above a shaft-like object before the release."""
+    for o in others:
+        if not _is_shaft(o):
+            continue
+        near = np.array([_hdist(rec.position[i], o) < 0.02 for i in range(i_g, end + 1)])
+        idx = np.arange(i_g, end + 1)[near]
+        if len(idx) < 10:
+            continue
+        z = rec.position[idx, 2]
+        drop = float(z[0] - z.min())
+        if drop < 0.02:
+            continue
+        k = int(np.argmin(z))
+        seg = idx[: k + 1]
+        dt = float(rec.time[seg[-1]] - rec.time[seg[0]]) or 1e-9
+        speed = drop / dt
+        lateral = float(np.ptp(rec.position[seg, :2], axis=0).max())
+        if speed < INSERT_SPEED and lateral < INSERT_LATERAL:
+            events.append(MotionEvent("descent", float(phase[seg[0]]), o["label"],
+                                      f"{drop * 100:.1f} cm at {speed * 100:.1f} cm/s"))
+            evidence.append(f"slow vertical descent of {drop * 100:.1f} cm at {speed * 100:.1f} "
+                            f"cm/s (lateral spread {lateral * 1000:.1f} mm) onto the shaft of "
+                            f"{o['label']}: insert")
+            return o["label"]
+        evidence.append(f"descent above {o['label']} too fast or imprecise for an insertion "
+                        f"({speed * 100:.1f} cm/s, {lateral * 1000:.1f} mm)")
+    return None
+
+
+def _placed_on(rec: Recording) -> dict[str, str]:
+    """For objects that moved more than 2 cm: the object each ended resting on."""
+    if not rec.objects_end:
+        return {}
+    start = {o["label"]: o for o in rec.objects}
+    out: dict[str, str] = {}
+    for o in rec.objects_end:
+        s = start.get(o["label"])
+        if s is None or np.linalg.norm(np.subtract(o["position"], s["position"])) < 0.02:
+            continue
+        bottom = o["position"][2] - 0.5 * o["size"][2]
+        for other in rec.objects_end:
+            if other["label"] == o["label"]:
+                continue
+            top = other["position"][2] + 0.5 * other["size"][2]
+            if _hdist(o["position"], other) < 0.5 * max(other["size"][:2]) and \
+                    bottom > top - other["size"][2] - 0.01 and bottom < top + 0.02:
+                out[o["label"]] = other["label"]
+                break
+    return out
+
+
+def _vote(labels: list[str | None]) -> str | None:
+    labels = [x for x in labels if x is not None]
+    return Counter(labels).most_common(1)[0][0] if labels else None
+
+
+def _reason_grasp(demos: list[_Demo], label: str) -> str:
+    n = sum(d.grasped == label for d in demos)
+    return f"nearest the TCP when the gripper closed ({n}/{len(demos)} demonstrations)"
+
+
+def _reason_target(action: str, demos: list[_Demo], label: str) -> str:
+    n = sum(d.target == label for d in demos)
+    why = {"pick_and_pour": "container under the tilted tool",
+           "insert": "shaft the TCP descended onto slowly",
+           "pick_and_place": "object under the TCP at the release"}.get(action, "closest approach")
+    return f"{why} ({n}/{len(demos)} demonstrations)"

@@ -1,0 +1,264 @@
+"""The reasoner protocol, its validated decisions, and the backend factory.
+
+Every backend returns these dataclasses, and every one passes through the ``validate_*``
+functions here: an unknown skill, an object that is not detected, a missing or duplicated binding
+is a :class:`DecisionError`, never a decision the caller could execute.
+
+Configuration
+-------------
+``make_reasoner(name, **config)`` builds a backend; ``make_reasoner(config_file="r.yaml")`` reads
+a YAML mapping whose ``reasoner`` key names the backend and whose other keys are its config::
+
+    reasoner: openai                     # embedded | transformers | openai
+    base_url: http://127.0.0.1:8000/v1   # openai: an OpenAI-compatible server
+    model: qwen3-vl-8b
+    api_key_env: OPENAI_API_KEY          # optional: name of the variable holding the key
+    timeout: 60
+    retries: 2
+
+    reasoner: transformers
+    model_path: /models/Qwen3-VL-2B-Instruct
+    max_new_tokens: 256
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import yaml
+
+from core.perception.types import Observation
+from core.vlm.motion import MotionSummary
+from core.vlm.schema import SkillSchema
+
+__all__ = [
+    "KINDS",
+    "CompositionPart",
+    "CompositionProposal",
+    "DecisionError",
+    "DemoRequest",
+    "MatchResult",
+    "Reasoner",
+    "ReasonerError",
+    "make_reasoner",
+    "validate_composition",
+    "validate_match",
+]
+
+KINDS = ("match", "no_match", "clarify", "reply")
+
+
+class DecisionError(ValueError):
+    """A decision does not fit the skills or the scene; the message says why."""
+
+
+class ReasonerError(RuntimeError):
+    """A backend could not be reached or configured (HTTP error, missing model, bad config)."""
+
+
+@dataclass
+class MatchResult:
+    """The reasoner's answer to a command.
+
+    Attributes
+    ----------
+    kind : str
+        ``match`` (skill + bindings), ``no_match`` (missing capability), ``clarify`` (question)
+        or ``reply`` (text).
+    skill : str or None
+        The matched skill's name.
+    bindings : dict of str to str
+        Role -> detected label, every role of the skill, no label twice.
+    missing : str or None
+        For no_match: the missing capability, e.g. the action verb ``insert``.
+    question, text : str or None
+        For clarify and reply.
+    score : float
+        Confidence in [0, 1].
+    reason : str
+        Why (one or two sentences).
+    refused : bool
+        True when a backend produced nothing valid and this is a safe refusal (kind ``reply``).
+    """
+
+    kind: str
+    skill: str | None = None
+    bindings: dict[str, str] = field(default_factory=dict)
+    missing: str | None = None
+    question: str | None = None
+    text: str | None = None
+    score: float = 0.0
+    reason: str = ""
+    refused: bool = False
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "skill": self.skill, "bindings": dict(self.bindings),
+                "missing": self.missing, "question": self.question, "text": self.text,
+                "score": round(float(self.score), 4), "reason": self.reason,
+                "refused": self.refused}
+
+
+@dataclass
+class CompositionPart:
+    """One part of a composition: the frame ``frame_role`` of ``skill``, named ``role`` in it."""
+
+    skill: str
+    frame_role: str
+    role: str
+
+    def to_dict(self) -> dict:
+        return {"skill": self.skill, "frame_role": self.frame_role, "role": self.role}
+
+
+@dataclass
+class CompositionProposal:
+    """Parts (in phase order) and the bindings of the composed roles to detected labels."""
+
+    parts: list[CompositionPart]
+    bindings: dict[str, str]
+    score: float = 0.0
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"parts": [p.to_dict() for p in self.parts], "bindings": dict(self.bindings),
+                "score": round(float(self.score), 4), "reason": self.reason}
+
+
+@dataclass
+class DemoRequest:
+    """What to ask the user when no skill (or composition) fits."""
+
+    message: str
+    missing: str
+    command: str
+
+    def to_dict(self) -> dict:
+        return {"message": self.message, "missing": self.missing, "command": self.command}
+
+
+@runtime_checkable
+class Reasoner(Protocol):
+    """What every backend offers; each method returns a validated decision."""
+
+    name: str
+
+    def match(self, command: str, observation: Observation,
+              skills: list[SkillSchema]) -> MatchResult: ...
+
+    def propose_composition(self, command: str, observation: Observation,
+                            skills: list[SkillSchema],
+                            models_info: dict | None = None) -> CompositionProposal | None: ...
+
+    def write_schema(self, motion: MotionSummary, observation: Observation,
+                     name_hint: str | None = None) -> SkillSchema: ...
+
+    def verify_schema(self, schema: SkillSchema, motion: MotionSummary,
+                      observation: Observation) -> tuple[SkillSchema, list[str]]: ...
+
+    def demo_request(self, command: str, missing: str) -> DemoRequest: ...
+
+
+# ---------------------------------------------------------------------- validation
+def _check_bindings(bindings: dict, roles: list[str], observation: Observation,
+                    what: str) -> None:
+    if not isinstance(bindings, dict):
+        raise DecisionError(f"{what}: bindings must be a mapping role -> object")
+    missing = [r for r in roles if r not in bindings]
+    if missing:
+        raise DecisionError(f"{what}: missing argument(s) {', '.join(missing)}")
+    extra = [r for r in bindings if r not in roles]
+    if extra:
+        raise DecisionError(f"{what}: unknown argument(s) {', '.join(map(str, extra))}; "
+                            f"expected {', '.join(roles)}")
+    detected = observation.labels()
+    for role, label in bindings.items():
+        if not isinstance(label, str) or label not in detected:
+            raise DecisionError(f"{what}: {role}={label!r} is not a detected object "
+                                f"(detected: {', '.join(detected) or 'none'})")
+    labels = list(bindings.values())
+    if len(set(labels)) != len(labels):
+        raise DecisionError(f"{what}: the same object is bound to two roles ({bindings})")
+
+
+def validate_match(result: MatchResult, observation: Observation,
+                   skills: list[SkillSchema]) -> MatchResult:
+    """Return ``result`` if it is a valid decision, else raise :class:`DecisionError`."""
+    if result.kind not in KINDS:
+        raise DecisionError(f"unknown decision kind {result.kind!r}")
+    if not 0.0 <= float(result.score) <= 1.0:
+        raise DecisionError(f"score {result.score} is outside [0, 1]")
+    if result.kind == "match":
+        by_name = {s.skill_name: s for s in skills}
+        if result.skill not in by_name:
+            raise DecisionError(f"unknown skill {result.skill!r}; known: "
+                                f"{', '.join(by_name) or 'none'}")
+        _check_bindings(result.bindings, by_name[result.skill].roles, observation, result.skill)
+    elif result.kind == "no_match":
+        if not result.missing:
+            raise DecisionError("no_match must name the missing capability")
+    elif result.kind == "clarify":
+        if not result.question:
+            raise DecisionError("clarify must carry a question")
+    elif not result.text:
+        raise DecisionError("reply must carry a text")
+    return result
+
+
+def validate_composition(proposal: CompositionProposal, observation: Observation,
+                         skills: list[SkillSchema]) -> CompositionProposal:
+    """Return ``proposal`` if its parts name real skill frames and its bindings detected objects."""
+    by_name = {s.skill_name: s for s in skills}
+    if len(proposal.parts) < 2:
+        raise DecisionError("a composition needs at least two parts")
+    if len({p.skill for p in proposal.parts}) < 2:
+        raise DecisionError("a composition must draw on at least two skills")
+    roles = []
+    for i, part in enumerate(proposal.parts):
+        if part.skill not in by_name:
+            raise DecisionError(f"parts[{i}]: unknown skill {part.skill!r}")
+        if part.frame_role not in by_name[part.skill].parameters:
+            raise DecisionError(f"parts[{i}]: skill {part.skill} has no frame "
+                                f"{part.frame_role!r} ({', '.join(by_name[part.skill].roles)})")
+        roles.append(part.role)
+    if len(set(roles)) != len(roles):
+        raise DecisionError(f"composed roles must be distinct: {roles}")
+    _check_bindings(proposal.bindings, roles, observation, "composition")
+    return proposal
+
+
+# ---------------------------------------------------------------------- factory
+def make_reasoner(name: str | None = "embedded", config_file: str | Path | None = None,
+                  **config) -> Reasoner:
+    """Build a reasoner backend (see the module docstring for the config file format).
+
+    Parameters
+    ----------
+    name : str
+        ``embedded`` (default), ``transformers`` or ``openai``; the file's ``reasoner`` key wins
+        when ``config_file`` is given and ``name`` is None.
+    config_file : path, optional
+        YAML mapping; explicit keyword arguments override its values.
+    """
+    if config_file is not None:
+        try:
+            data = yaml.safe_load(Path(config_file).read_text()) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise ReasonerError(f"{config_file}: cannot read reasoner config ({exc})") from exc
+        if not isinstance(data, dict):
+            raise ReasonerError(f"{config_file}: the reasoner config must be a mapping")
+        name = name if name not in (None, "embedded") else data.pop("reasoner", "embedded")
+        data.pop("reasoner", None)
+        config = {**data, **config}
+    name = name or "embedded"
+    if name == "embedded":
+        from core.vlm.embedded import EmbeddedReasoner
+        return EmbeddedReasoner(**config)
+    if name == "transformers":
+        from core.vlm.transformers_backend import TransformersReasoner
+        return TransformersReasoner(**config)
+    if name == "openai":
+        from core.vlm.openai_backend import OpenAIReasoner
+        return OpenAIReasoner(**config)
+    raise ReasonerError(f"unknown reasoner {name!r}; choose embedded, transformers or openai")
