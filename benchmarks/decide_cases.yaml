@@ -4,11 +4,14 @@
 #   expect: match | compose | request_demo | clarify | reply
 #   At the reasoner's level request_demo is a `no_match` (missing capability) and compose is a
 #   `no_match` plus a composition proposal.
-# `heldout: true` cases were written before any tuning of the embedded reasoner and never tuned on.
-# `library` names a set of skills below (default: seed).
+# Skills: the seed library, pick_and_place (roles object, target; demonstrated apple -> plate)
+# and pick_and_pour (roles source, target; potted_meat_can -> cracker_box); see
+# core.vlm.cases.seed_schemas. Run: `python -m core.vlm.cases` (prints accuracy as JSON).
+# `heldout: true` cases were written before any tuning of the embedded reasoner and never tuned on
+# (batch 1: before the reasoner existed; batch 2: later, run once and left as it scored).
 version: 1
 
-scenes:
+scenes:   # name -> list of objects (a scene file's `objects:` list)
   tabletop:
     - {label: apple, position: [0.50, -0.20, 0.0375], size: [0.075, 0.075, 0.075]}
     - {label: plate, position: [0.55, 0.15, 0.012], size: [0.258, 0.258, 0.024]}
@@ -150,3 +153,27 @@ heldout:
   - {heldout: true, command: "hey there, how's it going?", scene: tabletop, expect: reply}
   - {heldout: true, command: "what are you able to do?", scene: tabletop, expect: reply}
   - {heldout: true, command: "thank you, that was great", scene: tabletop, expect: reply}
+  # batch 2: written after the first held-out run (and its two bug fixes), run once, not tuned on
+  - {heldout: true, batch: 2, command: "would you kindly place the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 2, command: "set the red fruit on the white plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 2, command: "pop the apple onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 2, command: "I need the apple in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 2, command: "stow the bearing ring in the ring box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 2, command: "return the ring to its box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 2, command: "place the bearing on the measurement station", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: measurement_station}}
+  - {heldout: true, batch: 2, command: "pour out the meat can over the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 2, command: "transfer the contents of the spam tin into the big can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 2, command: "empty the master chef can into the box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {heldout: true, batch: 2, command: "could you tip the coffee tin into the cracker box?", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {heldout: true, batch: 2, command: "assemble the ring onto the station", scene: ring_station, expect: request_demo, missing: insert}
+  - {heldout: true, batch: 2, command: "polish the plate", scene: tabletop, expect: request_demo, missing: wipe}
+  - {heldout: true, batch: 2, command: "close the cracker box", scene: tabletop, expect: request_demo, missing: close}
+  - {heldout: true, batch: 2, command: "twist the lid off the coffee can", scene: tabletop, expect: request_demo, missing: screw}
+  - {heldout: true, batch: 2, command: "knock over the cracker box", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 2, command: "put the pear on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 2, command: "place the cup on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 2, command: "move the can to the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 2, command: "put the apple on the plate", scene: ring_station, expect: clarify}
+  - {heldout: true, batch: 2, command: "good morning!", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 2, command: "what skills have you learned so far?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 2, command: "great work, thanks a lot", scene: tabletop, expect: reply}

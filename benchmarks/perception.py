@@ -7,9 +7,17 @@ matched to the truth per label (Hungarian on x-y distance, gated at 5 cm). An ob
 its best camera at the true pose; recall is reported for unoccluded and occluded objects apart.
 Orientation errors are taken modulo each object's symmetry.
 
-Prints one JSON object: ``{"seeds", "scenes", "one_camera": {...}, "two_cameras": {...}}``.
+The same frames are also evaluated with simulated sensor noise (Gaussian depth noise of
+``--depth-noise`` m at 1 m growing with depth squared, colour noise of ``--rgb-noise`` levels),
+under ``noisy``.
 
-Usage: ``python benchmarks/perception.py [--seeds 50] [--workers 2]``
+A separate occlusion set (as many seeds) puts the apple behind the cracker box, seen from the side
+camera, and reports per visibility bin how often the apple is reported and how well (``occlusion``).
+
+Prints one JSON object: ``{"seeds", "scenes", "one_camera": {...}, "two_cameras": {...},
+"noisy": {"depth_noise_at_1m_m", "rgb_noise", "one_camera", "two_cameras"}, "occlusion": {...}}``.
+
+Usage: ``python benchmarks/perception.py [--seeds 50] [--workers 2] [--depth-noise 0.002]``
 """
 
 from __future__ import annotations
@@ -26,10 +34,10 @@ from scipy.optimize import linear_sum_assignment
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.perception.cameras import default_cameras  # noqa: E402
-from core.perception.fitting import verify  # noqa: E402
-from core.perception.vision import detect  # noqa: E402
-from core.robot.objects import base_label, model_for  # noqa: E402
+from core.perception.cameras import default_cameras
+from core.perception.fitting import verify
+from core.perception.vision import detect
+from core.robot.objects import base_label, model_for
 
 SCENES = ("tabletop", "ring_station")
 GATE = 0.05
@@ -93,19 +101,23 @@ def _match(dets, truth, visible) -> list[dict]:
     return rows + [{"label": base_label(f), "false_positive": True} for f in fps]
 
 
-def run_one(task: tuple[str, int]) -> dict:
+def run_one(task: tuple[str, int, float, float]) -> dict:
     """Load one randomized scene, render both cameras, run vision with one and two cameras."""
     from core.robot.scenes import make_scene
     from core.robot.world import World
 
-    scene, seed = task
+    scene, seed, depth_noise, rgb_noise = task
     with World(seed=seed) as world:
         world.load_scene(make_scene(scene, seed))
         truth = world.objects_truth()
-        cams = default_cameras(2)
-        images = [c.render(world.client) for c in cams]
+        images = [c.render(world.client) for c in default_cameras(2)]
+        rng = np.random.default_rng(seed)
+        noisy = [c.render(world.client, rng)
+                 for c in default_cameras(2, depth_noise=depth_noise, rgb_noise=rgb_noise)]
     out = {}
-    for key, ims in (("one_camera", images[:1]), ("two_cameras", images)):
+    configs = (("one_camera", images[:1]), ("two_cameras", images),
+               ("noisy_one_camera", noisy[:1]), ("noisy_two_cameras", noisy))
+    for key, ims in configs:
         depths = [im.depth for im in ims]
         visible = {}
         for t in truth:
@@ -115,6 +127,58 @@ def run_one(task: tuple[str, int]) -> dict:
         t0 = time.perf_counter()
         dets = detect(ims)
         out[key] = {"rows": _match(dets, truth, visible), "time": time.perf_counter() - t0}
+    return out
+
+
+def occlusion_scene(seed: int):
+    """The cracker box roughly broadside to the side camera, the apple somewhere behind it."""
+    from core.robot.scenes import ObjectPlacement, SceneSpec
+
+    rng = np.random.default_rng(10_000 + seed)
+    eye = np.asarray(default_cameras(1)[0].eye)
+    box = np.array([rng.uniform(0.44, 0.60), rng.uniform(-0.20, -0.02)])
+    view = (box - eye[:2]) / np.linalg.norm(box - eye[:2])
+    side = np.array([-view[1], view[0]])
+    yaw = float(np.arctan2(view[1], view[0]) + rng.uniform(-0.15, 0.15))  # long side across
+    behind = 0.03 + 0.0375 + rng.uniform(0.015, 0.16)
+    apple = box + behind * view + rng.uniform(-0.07, 0.07) * side
+    return SceneSpec("occlusion", [ObjectPlacement("cracker_box", box, yaw),
+                                   ObjectPlacement("apple", apple)], seed=seed)
+
+
+def run_occlusion(seed: int) -> dict:
+    """Vision with one and two cameras on one occlusion scene; the apple's visibility and fate."""
+    from core.robot.world import World
+
+    with World(seed=seed) as world:
+        world.load_scene(occlusion_scene(seed))
+        truth = world.objects_truth()
+        images = [c.render(world.client) for c in default_cameras(2)]
+    out = {}
+    for key, ims in (("one_camera", images[:1]), ("two_cameras", images)):
+        visible = {t["label"]: max(
+            verify(t["label"], np.asarray(t["position"]), _yaw(t["quaternion"]), [im.depth],
+                   [im.camera]).visibility for im in ims) for t in truth}
+        out[key] = _match(detect(ims), truth, visible)
+    return out
+
+
+def _occlusion_summary(rows: list[dict]) -> dict:
+    apples = [r for r in rows if r["label"] == "apple" and "false_positive" not in r]
+    fps = [r for r in rows if "false_positive" in r]
+    out = {"cases": len(apples), "false_positives": len(fps)}
+    bins = (("hidden", 0.0, 0.05), ("partly_visible", 0.05, OCCLUDED_BELOW),
+            ("visible", OCCLUDED_BELOW, 1.01))
+    for name, lo, hi in bins:
+        mine = [r for r in apples if lo <= r["visibility"] < hi]
+        hit = [r for r in mine if r["found"]]
+        errs = [r["pos_err_mm"] for r in hit]
+        out[name] = {
+            "count": len(mine),
+            "reported": len(hit),
+            "pos_err_median_mm": round(float(np.median(errs)), 3) if errs else None,
+            "pos_err_max_mm": round(float(np.max(errs)), 3) if errs else None,
+        }
     return out
 
 
@@ -168,15 +232,31 @@ def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=50, help="seeds per scene (default 50)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--depth-noise", type=float, default=0.002, help="depth std at 1 m (m)")
+    ap.add_argument("--rgb-noise", type=float, default=4.0, help="colour std (levels)")
     args = ap.parse_args(argv)
-    tasks = [(s, k) for s in SCENES for k in range(args.seeds)]
+    tasks = [(s, k, args.depth_noise, args.rgb_noise) for s in SCENES for k in range(args.seeds)]
     t0 = time.perf_counter()
     with Pool(args.workers) as pool:
         results = pool.map(run_one, tasks, chunksize=1)
+        occlusion = pool.map(run_occlusion, range(args.seeds), chunksize=1)
     report = {"seeds": args.seeds, "scenes": list(SCENES)}
-    for key in ("one_camera", "two_cameras"):
+
+    def summary(key: str) -> dict:
         rows = [r for res in results for r in res[key]["rows"]]
-        report[key] = _summary(rows, [res[key]["time"] for res in results])
+        return _summary(rows, [res[key]["time"] for res in results])
+
+    report["one_camera"] = summary("one_camera")
+    report["two_cameras"] = summary("two_cameras")
+    report["noisy"] = {"depth_noise_at_1m_m": args.depth_noise, "rgb_noise": args.rgb_noise,
+                       "one_camera": summary("noisy_one_camera"),
+                       "two_cameras": summary("noisy_two_cameras")}
+    report["occlusion"] = {
+        "scene": "cracker box broadside to the side camera, apple behind it at random",
+        "visibility_bins": "hidden < 0.05 <= partly_visible < 0.5 <= visible (best camera)",
+        **{key: _occlusion_summary([r for res in occlusion for r in res[key]])
+           for key in ("one_camera", "two_cameras")},
+    }
     report["wall_time_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(report))
     return report

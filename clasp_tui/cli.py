@@ -15,6 +15,7 @@ SUBCOMMANDS = {
     "run": "run a scripted command file headless (events as text or JSON lines)",
     "decide": "print one decision for a command in a scene, without executing",
     "library": "manage a skill library: init | list | show | export | import",
+    "eval": "evaluation suites reproducing the paper's experiments in simulation",
 }
 
 
@@ -53,6 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     lib = sub.add_parser("library", help=SUBCOMMANDS["library"], add_help=False)
     lib.add_argument("rest", nargs=argparse.REMAINDER)
+    ev = sub.add_parser("eval", help=SUBCOMMANDS["eval"], add_help=False)
+    ev.add_argument("rest", nargs=argparse.REMAINDER)
     return p
 
 
@@ -66,6 +69,10 @@ def main(argv: list[str] | None = None) -> int:
 
             extra = ["--library", args.library] if args.library else []
             return library_main(args.rest + extra)
+        if args.command == "eval":
+            from core.evaluation.cli import eval_main
+
+            return eval_main(args.rest)
         if args.command == "run":
             from core.assistant.runner import run_file
 

@@ -86,8 +86,9 @@ def _name(doc: dict, file: str | os.PathLike) -> str:
 
 
 def build_skill(name: str, model: TPKMP, schema: SkillSchema, recordings: list[Recording],
-                provenance: dict, file: str | os.PathLike) -> Skill:
-    """Cross-check the parts and build the :class:`Skill`; LibraryError names the field."""
+                provenance: dict, file: str | os.PathLike, demos_field: str = "demos") -> Skill:
+    """Cross-check the parts and build the :class:`Skill`; LibraryError names the field
+    (``demos_field`` for too few recordings)."""
     if schema.skill_name != name:
         raise LibraryError(file, "schema.skill_name",
                            f"is {schema.skill_name!r} but the skill is named {name!r}")
@@ -99,7 +100,7 @@ def build_skill(name: str, model: TPKMP, schema: SkillSchema, recordings: list[R
     try:
         return Skill(name, model, schema, recordings, provenance)
     except ValueError as exc:
-        raise LibraryError(file, "demos", str(exc)) from exc
+        raise LibraryError(file, demos_field, str(exc)) from exc
 
 
 # ------------------------------------------------------------------------ skill.yaml
@@ -110,9 +111,9 @@ def skill_document(skill: Skill, demos: list[str]) -> dict:
         "version": VERSION,
         "name": skill.name,
         "schema": skill.schema.to_dict(),
-        "model": to_plain(skill.model.to_dict()),
         "provenance": to_plain(skill.provenance),
         "demos": list(demos),
+        "model": to_plain(skill.model.to_dict()),
     }
 
 
@@ -152,8 +153,8 @@ def export_document(skill: Skill) -> dict:
         "duration": skill.duration,
         "hyperparameters": to_plain(hyper),
         "schema": skill.schema.to_dict(),
-        "model": model,
         "provenance": to_plain(skill.provenance),
+        "model": model,
         "demonstrations": [recording_to_plain(r) for r in skill.recordings],
     }
 
@@ -172,4 +173,4 @@ def skill_from_export(doc: Any, file: str | os.PathLike) -> Skill:
     demos = require(doc, "demonstrations", list, file)
     recordings = [recording_from_plain(d, file, f"demonstrations[{i}]")
                   for i, d in enumerate(demos)]
-    return build_skill(name, model, schema, recordings, provenance, file)
+    return build_skill(name, model, schema, recordings, provenance, file, "demonstrations")

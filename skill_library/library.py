@@ -19,6 +19,7 @@ assumes one writer at a time.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import secrets
@@ -103,7 +104,7 @@ class SkillLibrary:
 
     def __init__(self, root: str | os.PathLike) -> None:
         self.root = Path(root).expanduser()
-        self._cache: dict[str, tuple[tuple, Skill]] = {}
+        self._cache: dict[str, tuple[tuple, Skill | LibraryError]] = {}
         meta = self.root / "library.yaml"
         if self.root.exists() and not self.root.is_dir():
             raise LibraryError(self.root, "(directory)", "exists and is not a directory")
@@ -144,16 +145,24 @@ class SkillLibrary:
         return cls(root) if root.exists() else cls.init(root, seeds_dir=seeds_dir)
 
     def install_seeds(self, seeds_dir: str | os.PathLike | None = None) -> list[str]:
-        """Copy seed skills (skill directories, or exported ``*.yaml``) not yet in the library.
+        """Copy seed skills not yet in the library.
+
+        ``seeds_dir`` (default :data:`SEEDS_DIR`) holds skill directories
+        (``<name>/skill.yaml`` + ``<name>/demos/``), exported ``*.yaml`` files, or is itself a
+        library (``skills/<name>/...``).
 
         A missing or empty seeds directory installs nothing; an invalid seed is skipped with a
         warning. Returns the names installed.
         """
         seeds = Path(seeds_dir) if seeds_dir is not None else SEEDS_DIR
         installed: list[str] = []
+        if (seeds / "skills").is_dir():  # the seeds directory is itself a library
+            seeds = seeds / "skills"
         if not seeds.is_dir():
             return installed
         for entry in sorted(seeds.iterdir()):
+            if entry.name.startswith("."):  # staging or temporary entries
+                continue
             try:
                 if entry.is_dir() and (entry / SKILL_FILE).is_file():
                     skill = load_skill_dir(entry)
@@ -213,11 +222,15 @@ class SkillLibrary:
             raise LibraryError(directory / SKILL_FILE, "(file)", f"no skill named {name!r}")
         sig = _signature(directory)
         hit = self._cache.get(name)
-        if hit is not None and hit[0] == sig:
-            return hit[1]
-        skill = load_skill_dir(directory, name)
-        self._cache[name] = (sig, skill)
-        return skill
+        if hit is None or hit[0] != sig:
+            try:
+                hit = (sig, load_skill_dir(directory, name))
+            except LibraryError as exc:
+                hit = (sig, exc)
+            self._cache[name] = hit
+        if isinstance(hit[1], LibraryError):
+            raise hit[1]
+        return hit[1]
 
     def skills(self) -> list[Skill]:
         """Every loadable skill, by name; broken ones are skipped (see :meth:`check`)."""
@@ -311,7 +324,7 @@ class SkillLibrary:
             self._add_new(skill, target)
         else:
             self._add_in_place(skill, target)
-        self._cache.pop(skill.name, None)
+        self._cache[skill.name] = (_signature(target), skill)  # what is on disk now
         return target
 
     def _add_new(self, skill: Skill, target: Path) -> None:
@@ -330,7 +343,7 @@ class SkillLibrary:
         backup = None
         if had_version:
             backup = self._trash_path(skill.name, "replaced")
-            shutil.copytree(target, backup)
+            shutil.copytree(target, backup, copy_function=_link_or_copy)
         existing = {}
         for p in sorted((target / "demos").glob("*.npz")):
             try:
@@ -383,7 +396,8 @@ class SkillLibrary:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        load_skill_dir(target, new)  # the copy is complete before the original goes
+        copy = load_skill_dir(target, new)  # the copy is complete before the original goes
+        self._cache[new] = (_signature(target), copy)
         shutil.rmtree(src)
         self._cache.pop(old, None)
         return target
@@ -425,7 +439,7 @@ class SkillLibrary:
             except ValueError as exc:
                 raise LibraryError(path, "name", str(exc)) from exc
         self.add(skill, overwrite=overwrite)
-        return self.load(skill.name)
+        return skill
 
 
 # ---------------------------------------------------------------------- helpers
@@ -448,10 +462,15 @@ def _next_index(demos: Path) -> int:
 
 
 def _same_recording(a: Recording, b: Recording) -> bool:
-    return (len(a) == len(b) and a.rate == b.rate
+    """Equal samples and equal header, compared as the file stores it (JSON)."""
+    def header(r: Recording) -> str:
+        return json.dumps([r.rate, r.objects, r.objects_end, r.meta], sort_keys=True,
+                          default=repr)
+
+    return (len(a) == len(b)
             and all(np.array_equal(getattr(a, k), getattr(b, k))
                     for k in ("time", "position", "quaternion", "gripper"))
-            and a.objects == b.objects and a.objects_end == b.objects_end and a.meta == b.meta)
+            and header(a) == header(b))
 
 
 def _write_demos(directory: Path, recordings: list[Recording],

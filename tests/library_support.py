@@ -3,12 +3,29 @@ TP-KMP and a valid schema (no stand-ins: the real Recording, TPKMP and SkillSche
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 
 from core.robot.recording import Recording
 from core.tpkmp import TPKMP, Demonstration, Frame
 from core.vlm.schema import SkillSchema
 from skill_library import Skill, make_provenance
+
+
+@contextmanager
+def single_blas_thread() -> Iterator[None]:
+    """Run with one BLAS thread: on 2 busy cores, threaded OpenBLAS makes the small Cholesky
+    factorisations here ~15x slower (measured 4.3 ms vs 0.26 ms for 175 x 175)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional: only speed depends on it
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
 
 HYPER = {"n_components": 5, "n_reference": 25, "length_scale": 0.1}
 FRAMES = ["apple", "plate"]
@@ -26,8 +43,8 @@ def pick_place_recording(seed: int, n: int = 150) -> Recording:
     w1 = np.clip(s / 0.4, 0, 1)[:, None]
     w2 = np.clip((s - 0.5) / 0.4, 0, 1)[:, None]
     smooth = lambda w: w * w * (3 - 2 * w)  # noqa: E731
-    grasp = apple + [0, 0, 0.02]
-    place = plate + [0, 0, 0.08]
+    grasp = apple + np.array([0, 0, 0.02])
+    place = plate + np.array([0, 0, 0.08])
     pos = start + smooth(w1) * (grasp - start) + smooth(w2) * (place - grasp)
     pos = pos + 0.001 * np.sin(7 * s + seed)[:, None]
     gripper = np.where((s > 0.42) & (s < 0.92), 0.02, 0.08)

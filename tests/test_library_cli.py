@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from library_support import make_skill
+from library_support import make_skill, single_blas_thread
 
 from skill_library import SkillLibrary
 from skill_library.cli import library_main
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +36,7 @@ def _run(capsys, *argv):
 
 def test_init_empty_and_list(tmp_path, capsys):
     target = tmp_path / "new"
-    code, out, err = _run(capsys, "init", str(target), "--empty")
+    code, out, _ = _run(capsys, "init", str(target), "--empty")
     assert code == 0 and "0 skills" in out
     assert yaml.safe_load((target / "library.yaml").read_text())["format"] == "clasp-library"
     assert _run(capsys, "list", "--library", str(target)) == (0, "", "")

@@ -8,9 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from library_support import make_skill, predict
+from library_support import make_skill, predict, single_blas_thread
 
 from skill_library import LibraryError, Skill, SkillLibrary, make_provenance
+from skill_library.yaml_io import dump_yaml
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +41,7 @@ def _yaml_path(lib) -> Path:
 def _edit(path: Path, change) -> None:
     doc = yaml.safe_load(path.read_text())
     change(doc)
-    path.write_text(yaml.safe_dump(doc))
+    path.write_text(dump_yaml(doc))
 
 
 def _assert_isolated(lib, message: str, expected: str) -> None:

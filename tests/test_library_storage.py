@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 import os
+import shutil
 
 import numpy as np
 import pytest
 import yaml
-from library_support import make_schema, make_skill, predict
+from library_support import make_schema, make_skill, predict, single_blas_thread
 
+from core.robot.recording import Recording
 from skill_library import LibraryError, Skill, SkillLibrary, make_provenance
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -85,10 +93,17 @@ def test_save_recordings_first_then_add_reuses_them(lib, skill):
     assert list(lib.pending()) == ["pick_and_place"]
     assert "learning did not finish" in lib.check()[0]
     stamps = [p.stat().st_mtime_ns for p in paths]
+    rec = skill.recordings[0]
     lib.add(skill)
     assert [p.stat().st_mtime_ns for p in paths] == stamps  # reused, not rewritten
     assert len(list(paths[0].parent.iterdir())) == 3
     assert lib.pending() == {} and lib.check() == []
+    # recordings compare as stored: a tuple in the metadata is the list read back
+    copy = Recording(rec.time, rec.position, rec.quaternion, rec.gripper, rec.objects,
+                     meta={**rec.meta, "box": (1, 2)})
+    lib.save_recordings("other", [copy, rec])
+    lib.add(Skill("other", skill.model, make_schema("other"), [copy, rec], skill.provenance))
+    assert len(list((lib.path("other") / "demos").iterdir())) == 2
     # more recordings later get fresh names, never overwriting
     more = lib.save_recordings("pick_and_place", skill.recordings[:1])
     assert more[0].name == "demo_003.npz"
@@ -148,7 +163,7 @@ def test_names_are_validated(lib, skill, bad):
 def test_skill_rules(skill):
     with pytest.raises(ValueError, match="at least 2"):
         Skill(skill.name, skill.model, skill.schema, skill.recordings[:1], skill.provenance)
-    with pytest.raises(ValueError, match="schema.skill_name 'other'"):
+    with pytest.raises(ValueError, match=r"schema\.skill_name 'other'"):
         Skill(skill.name, skill.model, make_schema("other"), skill.recordings, skill.provenance)
     composed = Skill(skill.name, skill.model, skill.schema, [],
                      make_provenance(parents=[{"skill": "a", "frame": "apple"},
@@ -174,8 +189,14 @@ def test_init_copies_seeds_dir_and_yaml_seeds(tmp_path, skill):
     src.add(make_skill("place_copy", model=skill.model))
     src.export_yaml("place_copy", seeds / "place_copy.yaml")  # an exported seed
     (seeds / "README.md").write_text("not a seed")
-    lib = SkillLibrary.init(tmp_path / "lib", seeds_dir=seeds)
+    (seeds / "broken").mkdir()
+    (seeds / "broken" / "skill.yaml").write_text("format: clasp-skill\nversion: 0\n")
+    with pytest.warns(UserWarning, match=r"seed skipped: .*broken/skill\.yaml: field version"):
+        lib = SkillLibrary.init(tmp_path / "lib", seeds_dir=seeds)
     assert lib.names() == ["pick_and_place", "place_copy"] and lib.check() == []
+    # a seeds directory may itself be a library
+    assert SkillLibrary.init(tmp_path / "lib2", seeds_dir=lib.root).names() == lib.names()
+    shutil.rmtree(seeds / "broken")
     assert SkillLibrary.init(tmp_path / "lib", seeds_dir=seeds).names() == lib.names()
     assert SkillLibrary.init(tmp_path / "empty", empty=True, seeds_dir=seeds).names() == []
     assert SkillLibrary.init(tmp_path / "none", seeds_dir=tmp_path / "absent").names() == []
@@ -185,6 +206,6 @@ def test_init_copies_seeds_dir_and_yaml_seeds(tmp_path, skill):
 def test_refuses_a_directory_that_is_not_a_library(tmp_path):
     (tmp_path / "docs").mkdir()
     (tmp_path / "docs" / "notes.txt").write_text("mine")
-    with pytest.raises(LibraryError, match="library.yaml: field \\(file\\): is missing"):
+    with pytest.raises(LibraryError, match=r"library\.yaml: field \(file\): is missing"):
         SkillLibrary(tmp_path / "docs")
     assert os.listdir(tmp_path / "docs") == ["notes.txt"]

@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import yaml
-from library_support import FRAMES, HYPER, make_skill, predict, unseen_frames
+from library_support import FRAMES, HYPER, make_skill, predict, single_blas_thread, unseen_frames
 
 from skill_library import LibraryError, SkillLibrary
 from skill_library.yaml_io import dump_yaml, parse_yaml
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -52,11 +60,13 @@ def test_export_import_gives_identical_predictions(tmp_path, lib, skill):
     other = SkillLibrary(tmp_path / "other")
     imported = other.import_yaml(path)
     assert other.names() == ["pick_and_place"]
+    stored = SkillLibrary(other.root).load("pick_and_place")  # and back from skill.yaml
     for shift in (0.0, 0.07):
         a = predict(skill.model, unseen_frames(shift))
-        b = predict(imported.model, unseen_frames(shift))
-        for key in ("position", "quaternion", "gripper", "covariance"):
-            np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+        for model in (imported.model, stored.model):
+            b = predict(model, unseen_frames(shift))
+            for key in ("position", "quaternion", "gripper", "covariance"):
+                np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
     for ra, rb in zip(skill.recordings, imported.recordings, strict=True):
         assert ra.position.tobytes() == rb.position.tobytes()
         assert ra.time.tobytes() == rb.time.tobytes() and ra.meta == rb.meta
@@ -75,11 +85,11 @@ def test_import_under_another_name_and_overwrite(tmp_path, lib):
         lib.import_yaml(path, name="Bad Name")
 
 
-def _mutate(tmp_path, lib, change) -> str:
-    doc = yaml.safe_load(lib.export_yaml("pick_and_place"))
+def _mutate(tmp_path, lib, doc, change) -> str:
+    doc = copy.deepcopy(doc)
     change(doc)
     path = tmp_path / "bad.yaml"
-    path.write_text(yaml.safe_dump(doc))
+    path.write_text(dump_yaml(doc))
     with pytest.raises(LibraryError) as info:
         lib.import_yaml(path, name="imported")
     assert "imported" not in lib and lib.names() == ["pick_and_place"]
@@ -111,11 +121,12 @@ def test_bad_exports_name_file_and_field(tmp_path, lib):
             "gripper"),
         "field model: ValueError": setter("not a list", "model", "version"),
         "field provenance.n_demos: must be int": setter("three", "provenance", "n_demos"),
-        "field demos: skill 'imported' has 1 recordings": lambda d: d.__setitem__(
+        "field demonstrations: skill 'pick_and_place' has 1 recordings": lambda d: d.__setitem__(
             "demonstrations", d["demonstrations"][:1]),
     }
+    doc = yaml.safe_load(lib.export_yaml("pick_and_place"))
     for expected, change in cases.items():
-        assert expected in _mutate(tmp_path, lib, change)
+        assert expected in _mutate(tmp_path, lib, doc, change)
 
 
 def test_truncated_and_unsafe_yaml(tmp_path, lib):

@@ -80,7 +80,7 @@ class Assistant:
         self._rng = np.random.default_rng(0 if seed is None else seed)
 
     # ------------------------------------------------------------------ events
-    def emit(self, kind: str, message: str, **data) -> Event:
+    def emit(self, kind: str, message: str, /, **data) -> Event:
         ev = Event(kind, message, data)
         self.events.append(ev)
         if self._sink is not None:
@@ -236,7 +236,7 @@ class Assistant:
             recs.append(rec)
             self.emit("demo_recorded", f"demonstration {i + 1}/{n} recorded "
                       f"({rec.duration:.1f} s)", index=i + 1, of=n, duration=rec.duration)
-        return self.learn(recs, name_hint=None)
+        return self.learn(recs, name_hint=missing or None)
 
     def learn(self, recordings, name_hint: str | None = None) -> Skill:
         return learn_skill(recordings, self.library, self.reasoner, name_hint=name_hint,

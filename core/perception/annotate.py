@@ -61,10 +61,11 @@ def annotate(image: RGBDImage, objects: list[DetectedObject]) -> np.ndarray:
             cv2.line(out, origin, tuple(pix[9 + k]), _AXIS_BGR[k], 2, cv2.LINE_AA)
         text = f"{o.label} {o.confidence:.2f}" if o.source == "vision" else o.label
         top = pix[:8][np.argmin(pix[:8, 1])]
-        org = (int(top[0]) - 4 * len(text) // 2, max(12, int(top[1]) - 6))
-        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.42, (255, 255, 255), 3,
+        (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.42, 1)
+        x0, y0 = int(np.mean(pix[:8, 0])) - tw // 2, max(th + 4, int(top[1]) - 6)
+        cv2.rectangle(out, (x0 - 2, y0 - th - 3), (x0 + tw + 2, y0 + base), (35, 35, 35), -1)
+        cv2.putText(out, text, (x0, y0), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (255, 255, 255), 1,
                     cv2.LINE_AA)
-        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.42, (20, 20, 20), 1, cv2.LINE_AA)
     return out
 
 

@@ -84,6 +84,11 @@ class Camera:
         Vertical field of view.
     near, far : float
         Clipping planes (m).
+    depth_noise : float
+        Standard deviation of additive Gaussian depth noise at 1 m (m); it grows with the square
+        of the depth, as for stereo and structured-light sensors. 0 renders exact depth.
+    rgb_noise : float
+        Standard deviation of additive Gaussian colour noise (0-255 levels).
     """
 
     name: str
@@ -95,6 +100,8 @@ class Camera:
     fov_deg: float = 55.0
     near: float = 0.05
     far: float = 3.0
+    depth_noise: float = 0.0
+    rgb_noise: float = 0.0
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -123,7 +130,7 @@ class Camera:
     def world_to_pixels(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project world points, shape (N, 3), to pixel coordinates (N, 2) and depths (N,)."""
         R, t = self.pose
-        pc = (np.asarray(points, dtype=float) - t) @ R
+        pc = np.einsum("ij,jk->ik", np.asarray(points, dtype=float) - t, R)
         K = self.intrinsics
         z = pc[:, 2]
         uv = np.column_stack([K[0, 0] * pc[:, 0] / z + K[0, 2], K[1, 1] * pc[:, 1] / z + K[1, 2]])
@@ -138,8 +145,11 @@ class Camera:
             self._cache["m"] = (view, proj)
         return self._cache["m"]
 
-    def render(self, client: int) -> RGBDImage:
-        """Render RGB and metric depth with ``ER_TINY_RENDERER`` (no shadows, no mask)."""
+    def render(self, client: int, rng: np.random.Generator | None = None) -> RGBDImage:
+        """Render RGB and metric depth with ``ER_TINY_RENDERER`` (no shadows, no mask).
+
+        ``rng`` draws the sensor noise (default: seeded 0, so a frame is reproducible).
+        """
         view, proj = self._matrices()
         _, _, rgba, depth, _ = p.getCameraImage(
             self.width,
@@ -154,7 +164,15 @@ class Camera:
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)
         buf = np.asarray(depth, dtype=np.float64).reshape(self.height, self.width)
         metres = depth_buffer_to_metres(buf, self.near, self.far)
-        return RGBDImage(rgb=np.ascontiguousarray(rgba[:, :, :3]), depth=metres, camera=self)
+        rgb = np.ascontiguousarray(rgba[:, :, :3])
+        if self.depth_noise > 0 or self.rgb_noise > 0:
+            rng = rng or np.random.default_rng(0)
+            hit = metres < 0.99 * self.far
+            metres = np.where(hit, metres + rng.normal(0.0, self.depth_noise, metres.shape)
+                              * metres**2, metres)
+            noisy = rgb + rng.normal(0.0, self.rgb_noise, rgb.shape)
+            rgb = np.clip(np.round(noisy), 0, 255).astype(np.uint8)
+        return RGBDImage(rgb=rgb, depth=metres, camera=self)
 
 
 def back_project(
@@ -185,11 +203,15 @@ def back_project(
     K = camera.intrinsics
     pc = np.column_stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z])
     R, t = camera.pose
-    return pc @ R.T + t, np.column_stack([v, u])
+    # einsum: a BLAS matmul with an inner size of 3 is ~20x slower here on 300k points
+    return np.einsum("ij,kj->ik", pc, R) + t, np.column_stack([v, u])
 
 
 def default_cameras(
-    count: int = 1, centre: tuple[float, float, float] = WORKSPACE_CENTRE
+    count: int = 1,
+    centre: tuple[float, float, float] = WORKSPACE_CENTRE,
+    depth_noise: float = 0.0,
+    rgb_noise: float = 0.0,
 ) -> list[Camera]:
     """The workcell's calibrated cameras: one at the side of the table, a second facing the robot.
 
@@ -199,11 +221,13 @@ def default_cameras(
         1 or 2.
     centre : tuple of float, shape (3,)
         Point on the table the cameras look at (m).
+    depth_noise, rgb_noise : float
+        Sensor noise, see :class:`Camera`.
     """
     if count not in (1, 2):
         raise ValueError(f"cameras must be 1 or 2, got {count!r}")
     cx, cy, cz = centre
-    side = Camera("side", eye=(cx + 0.02, cy - 0.62, cz + 0.78), target=(cx, cy, cz), fov_deg=50.0)
-    front = Camera("front", eye=(cx + 0.66, cy + 0.10, cz + 0.80), target=(cx, cy, cz),
-                   fov_deg=50.0)
+    noise = {"depth_noise": depth_noise, "rgb_noise": rgb_noise, "fov_deg": 50.0}
+    side = Camera("side", eye=(cx + 0.02, cy - 0.62, cz + 0.78), target=(cx, cy, cz), **noise)
+    front = Camera("front", eye=(cx + 0.66, cy + 0.10, cz + 0.80), target=(cx, cy, cz), **noise)
     return [side, front][:count]

@@ -10,6 +10,7 @@ depth, giving how much of the model is supported, hidden behind something, or co
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import cv2
 import numpy as np
@@ -71,23 +72,46 @@ def _facing(label: str, position, yaw, eye) -> tuple[np.ndarray, np.ndarray]:
     return pts[keep], nrm[keep]
 
 
-def _match(label, position, yaw, observed, cameras):
-    """Nearest camera-facing model point for each observed point, per camera group."""
+@cache
+def _tree(label: str) -> cKDTree:
+    """KD-tree of a label's model points in the object frame."""
+    return cKDTree(point_model(label).points)
+
+
+def _match(label, position, yaw, observed, cameras, k=12):
+    """Nearest camera-facing model point for each observed point (among its k nearest).
+
+    Returns the observed points that found one, and their model points and normals, in the
+    world frame; three arrays of shape (M, 3).
+    """
+    pm = point_model(label)
+    R = rot_z(yaw)
     out_q, out_p, out_n = [], [], []
     for cam, q in zip(cameras, observed, strict=True):
         if len(q) == 0:
             continue
-        pts, nrm = _facing(label, position, yaw, cam.eye)
-        if len(pts) == 0:
-            continue
-        _, j = cKDTree(pts).query(q)
-        out_q.append(q)
-        out_p.append(pts[j])
-        out_n.append(nrm[j])
+        local = (q - position) @ R
+        eye = (np.asarray(cam.eye) - position) @ R
+        facing = np.einsum("ij,ij->i", eye - pm.points, pm.normals) > 0
+        _, j = _tree(label).query(local, k=k)
+        ok = facing[j]
+        has = ok.any(axis=1)
+        jj = j[np.arange(len(j)), np.argmax(ok, axis=1)][has]
+        out_q.append(q[has])
+        out_p.append(pm.points[jj] @ R.T + position)
+        out_n.append(pm.normals[jj] @ R.T)
+    if not out_q:
+        return np.empty((0, 3)), np.empty((0, 3)), np.empty((0, 3))
     return np.vstack(out_q), np.vstack(out_p), np.vstack(out_n)
 
 
-def _icp(label, position, yaw, observed, cameras, free_yaw, iterations=30):
+def _icp(label, position, yaw, observed, cameras, free_yaw, z_min, iterations=30) -> Fit:
+    """Gauss-Newton on point-to-plane residuals ``n . (q - (Rz(yaw) m + t))``.
+
+    Unknowns are ``(yaw, t)`` (4) or ``t`` alone (3) for z-symmetric objects; pairs farther
+    apart than a shrinking gate (4 cm down to 6 mm) are ignored; steps are clipped and ``t_z``
+    kept at or above ``z_min``.
+    """
     t = np.array(position, dtype=float)
     for it in range(iterations):
         q, p, n = _match(label, t, yaw, observed, cameras)
@@ -106,10 +130,12 @@ def _icp(label, position, yaw, observed, cameras, free_yaw, iterations=30):
             t += np.clip(delta[1:], -0.02, 0.02)
         else:
             t += np.clip(delta, -0.02, 0.02)
+        t[2] = max(t[2], z_min)  # nothing sinks into the table
         if np.linalg.norm(delta[-3:]) < 2e-5 and (not free_yaw or abs(delta[0]) < 2e-4):
             break
     q, p, _ = _match(label, t, yaw, observed, cameras)
-    d = np.linalg.norm(q - p, axis=1)
+    total = sum(len(o) for o in observed)
+    d = np.concatenate([np.linalg.norm(q - p, axis=1), np.full(total - len(q), 0.01)])
     cost = float(np.mean(np.minimum(d, 0.01) ** 2))
     return Fit(t, float(yaw), cost, float(np.mean(d < 0.01)))
 
@@ -130,6 +156,7 @@ def fit_pose(
     observed: list[np.ndarray],
     cameras: list[Camera],
     table_z: float,
+    depths: list[np.ndarray] | None = None,
     rng: np.random.Generator | None = None,
 ) -> Fit:
     """Fit a catalogue object's pose to its observed points.
@@ -144,6 +171,10 @@ def fit_pose(
         The cameras, same order as ``observed``.
     table_z : float
         Table height (m): the initial guess rests the object on it unless its top is higher.
+    depths : list of ndarray, each shape (H, W), optional
+        The cameras' depth images; when given, the yaw hypotheses are ranked by how well the
+        depth confirms them (:func:`verify`) before their ICP cost, which alone can prefer a wrong
+        orientation that leaves the visible points explained.
     rng : numpy Generator, optional
         For the subsampling (default seeded 0: fits are deterministic).
 
@@ -169,8 +200,15 @@ def fit_pose(
         step = np.pi / 2 if m.symmetry in ("z2", "none") else np.pi / 4
         count = 4 if m.symmetry == "none" else 2
         hyps = [y0 + k * step for k in range(count)]
-    fits = [_icp(label, start, y, sub, cameras, free_yaw) for y in hyps]
-    return min(fits, key=lambda f: f.cost)
+    z_min = table_z + h / 2 - 0.003
+    fits = [_icp(label, start, y, sub, cameras, free_yaw, z_min) for y in hyps]
+    if depths is None or len(fits) == 1:
+        return min(fits, key=lambda f: f.cost)
+
+    def score(f: Fit) -> float:
+        return round(verify(label, f.position, f.yaw, depths, cameras).consistency * f.inliers, 2)
+
+    return max(fits, key=lambda f: (score(f), -f.cost))
 
 
 @dataclass

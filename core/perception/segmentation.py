@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -17,13 +18,23 @@ from scipy.spatial import cKDTree
 from core.perception.cameras import RGBDImage, back_project
 from core.robot.objects import OBJECTS
 
-__all__ = ["NEUTRAL", "Cluster", "colour_classes", "segment", "table_height"]
+__all__ = [
+    "NEUTRAL",
+    "Cluster",
+    "colour_classes",
+    "neutral_tints",
+    "segment",
+    "split_neutral",
+    "table_height",
+]
 
 NEUTRAL = "neutral"
-"""Colour class of white and grey pixels (plate, bearing ring, station shaft, robot links)."""
+"""Colour class of white and grey pixels that belong to no catalogue object (robot links,
+station shaft); the white plate and the grey bearing ring are told apart from them by tint."""
 
 MIN_HEIGHT = 0.004
-"""Points less than this above the table plane are table (m)."""
+"""Points less than this above the table plane are table (m); raised to 4 standard deviations
+of the measured table heights when the depth is noisy."""
 STRIDE = 2
 """Pixel subsampling for clustering."""
 LINK_RADIUS = 0.012
@@ -36,6 +47,10 @@ NEUTRAL_SATURATION = 0.16
 MIN_BRIGHTNESS = 40
 DISTRACTORS = {"pour_particle": (0.95, 0.55, 0.1)}
 """Known colours in the workcell that are not catalogue objects (their pixels are ignored)."""
+GREY_TINTS = {"robot": 1.0, "station_shaft": 0.78 / 0.75}
+"""Blue-to-red ratios of the workcell's grey parts that are not catalogue objects (ignored)."""
+TINT_BLUR = 9
+"""Box filter (pixels) over the white/grey pixels before their tint is measured."""
 
 
 @dataclass
@@ -101,18 +116,58 @@ def classify_pixels(rgb: np.ndarray) -> np.ndarray:
     return out
 
 
-def table_height(z: np.ndarray, prior: float = 0.0, window: float = 0.03) -> float:
-    """Height of the table plane from world point heights near a prior, shape (N,) -> float.
+def neutral_tints() -> tuple[list[str], np.ndarray]:
+    """Labels and blue-to-red ratios of the low-saturation colours, catalogue objects first.
+
+    The names that are not catalogue labels (:data:`GREY_TINTS`) map to :data:`NEUTRAL`.
+    """
+    labels, tints = [], []
+    for m in OBJECTS.values():
+        r, _, b = m.rgba[:3]
+        if (max(m.rgba[:3]) - min(m.rgba[:3])) / max(m.rgba[:3]) < NEUTRAL_SATURATION:
+            labels.append(m.label)
+            tints.append(b / r)
+    return labels + list(GREY_TINTS), np.array(tints + list(GREY_TINTS.values()))
+
+
+def split_neutral(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Nearest grey tint per pixel of ``mask``: index into ``neutral_tints()``, -1 outside.
+
+    The blue and red channels are averaged over a small window of masked pixels only (a
+    normalised box filter), so colour noise averages out and neighbouring colours never mix in.
+
+    Parameters
+    ----------
+    rgb : ndarray, shape (H, W, 3), uint8
+    mask : ndarray of bool, shape (H, W)
+    """
+    _, tints = neutral_tints()
+    m = mask.astype(np.float32)
+    k = (TINT_BLUR, TINT_BLUR)
+    weight = cv2.blur(m, k)
+    red = cv2.blur(rgb[:, :, 0].astype(np.float32) * m, k) / np.maximum(weight, 1e-6)
+    blue = cv2.blur(rgb[:, :, 2].astype(np.float32) * m, k) / np.maximum(weight, 1e-6)
+    ratio = blue / np.maximum(red, 1.0)
+    nearest = np.argmin(np.abs(ratio[..., None] - tints[None, None, :]), axis=2)
+    return np.where(mask, nearest, -1)
+
+
+def table_height(
+    z: np.ndarray, prior: float = 0.0, window: float = 0.03
+) -> tuple[float, float]:
+    """Height of the table plane and the spread of its points, from world heights (N,).
 
     The mode of a 1 mm histogram within ``prior +- window``, refined by the median of the points
-    within 2 mm of it.
+    within 5 mm of it; the spread is their robust standard deviation (1.4826 MAD).
     """
     near = z[np.abs(z - prior) < window]
     if near.size < 100:
-        return prior
+        return prior, 0.0
     hist, edges = np.histogram(near, bins=np.arange(prior - window, prior + window + 1e-9, 0.001))
     peak = 0.5 * (edges[np.argmax(hist)] + edges[np.argmax(hist) + 1])
-    return float(np.median(near[np.abs(near - peak) < 0.002]))
+    close = near[np.abs(near - peak) < 0.005]
+    level = float(np.median(close))
+    return level, float(1.4826 * np.median(np.abs(close - level)))
 
 
 def _clusters(points: np.ndarray) -> list[np.ndarray]:
@@ -144,19 +199,27 @@ def segment(images: list[RGBDImage], table_prior: float = 0.0) -> tuple[list[Clu
         Measured table height (m), the median over cameras.
     """
     labels, _ = colour_classes()
-    names = [*labels, NEUTRAL]
+    greys, _ = neutral_tints()
+    names = labels + [g if g in OBJECTS else NEUTRAL for g in greys]
     lifted = []
     for im in images:
         pts, pix = back_project(im.depth, im.camera)
         lifted.append((pts, pix))
-    table_z = float(np.median([table_height(pts[:, 2], table_prior) for pts, _ in lifted]))
+    planes = np.array([table_height(pts[:, 2], table_prior) for pts, _ in lifted])
+    table_z = float(np.median(planes[:, 0]))
+    min_height = max(MIN_HEIGHT, 4.0 * float(planes[:, 1].max()))
     out: list[Cluster] = []
     for ci, (im, (pts, pix)) in enumerate(zip(images, lifted, strict=True)):
-        cls = classify_pixels(im.rgb)[pix[:, 0], pix[:, 1]]
-        above = pts[:, 2] > table_z + MIN_HEIGHT
+        above = pts[:, 2] > table_z + min_height
+        above_img = np.zeros(im.depth.shape, dtype=bool)
+        above_img[pix[above, 0], pix[above, 1]] = True
+        cls_img = classify_pixels(im.rgb)
+        grey = split_neutral(im.rgb, above_img & (cls_img == len(labels)))
+        cls_img = np.where(grey >= 0, len(labels) + grey, cls_img)
+        cls = cls_img[pix[:, 0], pix[:, 1]]
         sub = (pix[:, 0] % STRIDE == 0) & (pix[:, 1] % STRIDE == 0)
         for k, name in enumerate(names):
-            if name in DISTRACTORS:
+            if name in DISTRACTORS or name == NEUTRAL:
                 continue
             sel = above & (cls == k)
             if sel.sum() < MIN_POINTS:

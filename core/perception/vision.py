@@ -1,13 +1,13 @@
 """Vision mode: objects, 6-D poses and confidences from RGB-D frames and the calibration alone.
 
 Pipeline: :func:`~core.perception.segmentation.segment` splits each frame into colour clusters
-above the measured table plane; each cluster gets a label from its colour (white/grey clusters from
-their footprint: a wide flat disc is the plate, a small flat one the bearing ring, anything else is
-ignored), its pose from :func:`~core.perception.fitting.fit_pose`; fits of one label that overlap
-(fragments of one object, or the same object seen by two cameras) are merged and refitted on the
-union of their points. The confidence comes from the projective check of the final model against
-every camera's depth: it falls when the depth contradicts the model or when most of the model is
-hidden.
+above the measured table plane; each cluster gets a label from its colour (white and grey ones
+from their tint; the robot's and the station shaft's greys are ignored) if its footprint is
+plausible for that object, its pose from :func:`~core.perception.fitting.fit_pose`; fits of one
+label that overlap (fragments of one object, or the same object seen by two cameras) are merged
+and refitted on the union of their points. The confidence comes from the projective check of the
+final model against every camera's depth: it falls when the depth contradicts the model or when
+most of the model is hidden.
 """
 
 from __future__ import annotations
@@ -16,9 +16,11 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy.spatial import cKDTree
 
 from core.perception.cameras import Camera, RGBDImage
-from core.perception.fitting import Fit, Support, canonical_yaw, fit_pose, verify
+from core.perception.fitting import Fit, Support, canonical_yaw, fit_pose, rot_z, verify
+from core.perception.models import point_model
 from core.perception.segmentation import NEUTRAL, Cluster, segment
 from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject
 from core.robot.objects import model_for
@@ -64,17 +66,16 @@ def confidence(support: Support, fit: Fit) -> float:
     return float(consistent * seen * inliers)
 
 
-def _neutral_label(points: np.ndarray, table_z: float) -> str | None:
-    """Plate, bearing ring or nothing, from the footprint and height of a white/grey cluster."""
+def _plausible(label: str, points: np.ndarray) -> bool:
+    """Whether a cluster's footprint and height could belong to the object (at most a bit more).
+
+    Colour alone names a cluster; this only rejects clusters that are far too big (a grey robot
+    link whose tint drifts towards the ring's, say).
+    """
     (_, _), (a, b), _ = cv2.minAreaRect((points[:, :2] * 1000.0).astype(np.float32))
-    extent = max(a, b) / 1000.0
-    height = float(np.ptp(points[:, 2]))
-    plate, ring = model_for("plate"), model_for("bearing_ring")
-    if 0.6 * plate.size[0] < extent < 1.15 * plate.size[0] and height < 1.6 * plate.size[2]:
-        return "plate"
-    if 0.5 * ring.size[0] < extent < 1.3 * ring.size[0] and height < 1.8 * ring.size[2]:
-        return "bearing_ring"
-    return None
+    w, d, h = model_for(label).size
+    reach = np.hypot(w, d)
+    return max(a, b) / 1000.0 < 1.25 * reach and float(np.ptp(points[:, 2])) < h + 0.02
 
 
 def _observed(clusters: list[Cluster], n_cameras: int) -> list[np.ndarray]:
@@ -85,8 +86,21 @@ def _observed(clusters: list[Cluster], n_cameras: int) -> list[np.ndarray]:
     ]
 
 
+def _explains(a: Candidate, b: Candidate) -> bool:
+    """Whether most of ``a``'s points lie on ``b``'s fitted model (within 1.5 cm)."""
+    pm = point_model(b.label)
+    model = pm.points @ rot_z(b.fit.yaw).T + b.fit.position
+    pts = np.vstack([c.points for c in a.clusters])[::7]
+    dist, _ = cKDTree(model).query(pts, distance_upper_bound=0.015)
+    return bool(np.mean(np.isfinite(dist)) > 0.5)
+
+
 def _groups(cands: list[Candidate], reach: float) -> list[list[Candidate]]:
-    """Connected groups of candidates whose fitted centres are within ``reach`` in x-y."""
+    """Connected groups of candidates of one label that are one object.
+
+    Two candidates join when their fitted centres are within ``reach`` in x-y, or when one's points
+    lie on the other's fitted model (a fragment fitted badly on its own).
+    """
     parent = list(range(len(cands)))
 
     def root(i: int) -> int:
@@ -97,13 +111,17 @@ def _groups(cands: list[Candidate], reach: float) -> list[list[Candidate]]:
 
     for i in range(len(cands)):
         for j in range(i + 1, len(cands)):
-            if np.linalg.norm(cands[i].fit.position[:2] - cands[j].fit.position[:2]) < reach:
+            a, b = cands[i], cands[j]
+            gap = np.linalg.norm(a.fit.position[:2] - b.fit.position[:2])
+            if gap < reach or _explains(a, b) or _explains(b, a):
                 parent[root(i)] = root(j)
     roots = sorted({root(i) for i in range(len(cands))})
     return [[c for i, c in enumerate(cands) if root(i) == r] for r in roots]
 
 
-def _merge(cands: list[Candidate], cameras: list[Camera], table_z: float) -> list[Candidate]:
+def _merge(
+    cands: list[Candidate], cameras: list[Camera], table_z: float, depths: list[np.ndarray]
+) -> list[Candidate]:
     """Join candidates of one label whose fitted centres are closer than the object could be."""
     out: list[Candidate] = []
     for label in sorted({c.label for c in cands}):
@@ -114,7 +132,7 @@ def _merge(cands: list[Candidate], cameras: list[Camera], table_z: float) -> lis
                 out.append(members[0])
                 continue
             clusters = [c for m in members for c in m.clusters]
-            fit = fit_pose(label, _observed(clusters, len(cameras)), cameras, table_z)
+            fit = fit_pose(label, _observed(clusters, len(cameras)), cameras, table_z, depths)
             out.append(Candidate(label, clusters, fit))
     return out
 
@@ -157,15 +175,15 @@ def detect(
     """
     cameras = [im.camera for im in images]
     clusters, table_z = segment(images, table_prior)
+    depths = [im.depth for im in images]
     cands: list[Candidate] = []
     for cl in clusters:
-        label = cl.colour if cl.colour != NEUTRAL else _neutral_label(cl.points, table_z)
-        if label is None:
+        label = cl.colour
+        if label == NEUTRAL or not _plausible(label, cl.points):
             continue
-        fit = fit_pose(label, _observed([cl], len(cameras)), cameras, table_z)
+        fit = fit_pose(label, _observed([cl], len(cameras)), cameras, table_z, depths)
         cands.append(Candidate(label, [cl], fit))
-    cands = _merge(cands, cameras, table_z)
-    depths = [im.depth for im in images]
+    cands = _merge(cands, cameras, table_z, depths)
     found: list[DetectedObject] = []
     for c in cands:
         c.support = verify(c.label, c.fit.position, c.fit.yaw, depths, cameras)

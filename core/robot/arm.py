@@ -24,6 +24,7 @@ FINGER_FRICTION = 1.5
 _ARM_JOINTS = list(range(N_ARM))
 _FINGERS = [9, 10]
 HAND_LINK = 8
+_JOINTS = _ARM_JOINTS + _FINGERS
 TCP_LINK = 11
 
 
@@ -57,6 +58,13 @@ class Arm:
         for f in _FINGERS:
             p.changeDynamics(self.body, f, lateralFriction=FINGER_FRICTION,
                              spinningFriction=0.01, physicsClientId=client)
+        # the two fingers are coupled like the real gripper's rack (equal and opposite motion)
+        gear = p.createConstraint(self.body, _FINGERS[0], self.body, _FINGERS[1], p.JOINT_GEAR,
+                                  [1, 0, 0], [0, 0, 0], [0, 0, 0], physicsClientId=client)
+        p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=20, physicsClientId=client)
+        self.link_names = {j: p.getJointInfo(self.body, j, physicsClientId=client)[12].decode()
+                           for j in range(p.getNumJoints(self.body, physicsClientId=client))}
+        self.link_names[-1] = "panda_link0"
         self.q = np.zeros(9)
         self.dq = np.zeros(9)
         self.tau = np.zeros(N_ARM)
@@ -78,10 +86,9 @@ class Arm:
 
     def read(self) -> None:
         """Read joint positions and velocities from PyBullet into :attr:`q`, :attr:`dq`."""
-        states = p.getJointStates(self.body, _ARM_JOINTS + _FINGERS, physicsClientId=self.client)
-        for i, s in enumerate(states):
-            self.q[i] = s[0]
-            self.dq[i] = s[1]
+        states = p.getJointStates(self.body, _JOINTS, physicsClientId=self.client)
+        self.q[:] = [s[0] for s in states]
+        self.dq[:] = [s[1] for s in states]
 
     def kinematics(self) -> Kinematics:
         """Read the state and evaluate the model at it."""

@@ -18,7 +18,9 @@ __all__ = ["FRICTION", "PARTICLE_MASS", "PARTICLE_RADIUS", "spawn_object", "spaw
 
 FRICTION = 1.0
 """Lateral friction coefficient of every object (the fingers use a higher one)."""
-PARTICLE_RADIUS = 0.006
+SHAFT_FRICTION = 0.3
+"""The measurement station's polished shaft, so the ring slides down it."""
+PARTICLE_RADIUS = 0.005
 PARTICLE_MASS = 0.002
 _SEGMENTS = 16
 _MAX_COLOURED = 16
@@ -64,15 +66,9 @@ def _shapes(model: ObjectModel) -> list[dict]:
                           "pos": (rm * np.cos(a), rm * np.sin(a), z0),
                           "orn": p.getQuaternionFromEuler((0, 0, a))})
         return parts
-    if s == "station":
+    if s == "station":  # the base block; the shaft and its chamfer are links (see spawn_object)
         hb = prm["base_height"]
-        r = prm["shaft_radius"]
-        hs = prm["shaft_height"] - prm.get("chamfer_height", 0.010)
-        return [
-            {"type": p.GEOM_BOX, "half": (w / 2, d / 2, hb / 2), "pos": (0, 0, -h / 2 + hb / 2)},
-            {"type": p.GEOM_CYLINDER, "radius": r, "length": hs,
-             "pos": (0, 0, -h / 2 + hb + hs / 2), "rgba": prm.get("shaft_rgba")},
-        ]
+        return [{"type": p.GEOM_BOX, "half": (w / 2, d / 2, hb / 2), "pos": (0, 0, -h / 2 + hb / 2)}]
     raise ValueError(f"object {model.label!r}: unknown shape {s!r}")
 
 
@@ -129,30 +125,45 @@ def spawn_object(client: int, label: str, position, quaternion) -> int:
               basePosition=list(map(float, position)),
               baseOrientation=list(map(float, quaternion)), physicsClientId=client)
     if model.shape == "station":
-        prm = model.params
-        hc = prm.get("chamfer_height", 0.010)
-        r = prm["shaft_radius"]
-        top = prm.get("chamfer_top_radius", 0.009)
-        cone_col = p.createCollisionShape(p.GEOM_MESH, vertices=_frustum(r, top, hc),
-                                          physicsClientId=client)
-        cone_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=(r + top) / 2, length=hc,
-                                       visualFramePosition=(0, 0, hc / 2),
-                                       rgbaColor=prm.get("shaft_rgba", model.rgba),
-                                       physicsClientId=client)
-        z = model.size[2] / 2 - hc
-        kw.update(linkMasses=[0.01], linkCollisionShapeIndices=[cone_col],
-                  linkVisualShapeIndices=[cone_vis], linkPositions=[(0, 0, z)],
-                  linkOrientations=[(0, 0, 0, 1)], linkInertialFramePositions=[(0, 0, hc / 2)],
-                  linkInertialFrameOrientations=[(0, 0, 0, 1)], linkParentIndices=[0],
-                  linkJointTypes=[p.JOINT_FIXED], linkJointAxis=[(0, 0, 1)])
-    body = p.createMultiBody(**kw)
+        kw.update(_station_links(client, model))
+    # single rigid bodies in maximal coordinates are several times cheaper to simulate
+    body = p.createMultiBody(useMaximalCoordinates=model.shape != "station", **kw)
     if len(parts) > _MAX_COLOURED:
         p.changeVisualShape(body, -1, rgbaColor=model.rgba, physicsClientId=client)
     for link in range(-1, p.getNumJoints(body, physicsClientId=client)):
-        p.changeDynamics(body, link, lateralFriction=FRICTION, spinningFriction=0.002,
+        mu = FRICTION if link < 0 else SHAFT_FRICTION
+        p.changeDynamics(body, link, lateralFriction=mu, spinningFriction=0.002,
                          rollingFriction=0.0005 if model.shape == "sphere" else 0.0,
                          restitution=0.0, physicsClientId=client)
     return body
+
+
+def _station_links(client: int, model: ObjectModel) -> dict:
+    """The shaft (cylinder) and its chamfered top (convex frustum mesh) as fixed links."""
+    prm = model.params
+    h = model.size[2]
+    hb, r = prm["base_height"], prm["shaft_radius"]
+    hc = prm.get("chamfer_height", 0.010)
+    top = prm.get("chamfer_top_radius", 0.009)
+    hs = prm["shaft_height"] - hc
+    rgba = prm.get("shaft_rgba", model.rgba)
+    shaft_col = p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=hs,
+                                       physicsClientId=client)
+    shaft_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=r, length=hs, rgbaColor=rgba,
+                                    physicsClientId=client)
+    cone_col = p.createCollisionShape(p.GEOM_MESH, vertices=_frustum(r, top, hc),
+                                      physicsClientId=client)
+    cone_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=(r + top) / 2, length=hc,
+                                   visualFramePosition=(0, 0, hc / 2), rgbaColor=rgba,
+                                   physicsClientId=client)
+    z_shaft = -h / 2 + hb + hs / 2
+    return dict(linkMasses=[0.05, 0.01], linkCollisionShapeIndices=[shaft_col, cone_col],
+                linkVisualShapeIndices=[shaft_vis, cone_vis],
+                linkPositions=[(0, 0, z_shaft), (0, 0, hs / 2)],
+                linkOrientations=[(0, 0, 0, 1)] * 2,
+                linkInertialFramePositions=[(0, 0, 0), (0, 0, hc / 2)],
+                linkInertialFrameOrientations=[(0, 0, 0, 1)] * 2, linkParentIndices=[0, 1],
+                linkJointTypes=[p.JOINT_FIXED] * 2, linkJointAxis=[(0, 0, 1)] * 2)
 
 
 def spawn_particles(client: int, container_position, container_quaternion, label: str,
@@ -196,7 +207,7 @@ def spawn_particles(client: int, container_position, container_quaternion, label
         local = np.array([(ix - (nx - 1) / 2) * gap, (iy - (ny - 1) / 2) * gap,
                           -h / 2 + t + PARTICLE_RADIUS + 0.001 + iz * gap])
         b = p.createMultiBody(PARTICLE_MASS, col, vis, (c + R @ local).tolist(),
-                              physicsClientId=client)
+                              useMaximalCoordinates=True, physicsClientId=client)
         p.changeDynamics(b, -1, lateralFriction=0.3, rollingFriction=0.0002,
                          spinningFriction=0.0002, restitution=0.0, physicsClientId=client)
         ids.append(b)

@@ -24,12 +24,12 @@ from core.robot.model import Kinematics
 if TYPE_CHECKING:
     from core.robot.world import World
 
-__all__ = ["CartesianImpedance", "GravityCompensation", "pose_error", "quat_to_rot",
-           "impedance_wrench"]
+__all__ = ["CartesianImpedance", "GravityCompensation", "cartesian_inertia", "damping_matrix",
+           "impedance_wrench", "pose_error", "quat_to_rot", "rotvec"]
 
-REFRESH = 5
+REFRESH = 10
 """The inertia-dependent terms (M, Lambda, D, N) are refreshed every this many 1 ms steps."""
-GRAVITY_DAMPING = 12.0
+GRAVITY_DAMPING = 6.0
 """Inertia-scaled joint damping of gravity compensation, 1/s: ``tau_d = -c diag(M) dq``."""
 
 
@@ -74,6 +74,13 @@ def cartesian_inertia(kin: Kinematics) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.inv(L_inv + 1e-6 * np.eye(6)), Minv
 
 
+def damping_matrix(Lam: np.ndarray, stiffness: np.ndarray, zeta: float = 1.0) -> np.ndarray:
+    """``D = zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2)`` (6, 6) for diagonal K given as (6,)."""
+    Ks = np.sqrt(stiffness)
+    Ls = _sqrtm_spd(Lam)
+    return zeta * (Ls * Ks[None, :] + Ks[:, None] * Ls)
+
+
 def impedance_wrench(kin: Kinematics, stiffness: np.ndarray, error: np.ndarray,
                      velocity_error: np.ndarray, Lam: np.ndarray, zeta: float = 1.0) -> np.ndarray:
     """Spring-damper wrench (6,): ``K e + D e_dot`` with ``D`` critically damped through ``Lam``.
@@ -91,10 +98,7 @@ def impedance_wrench(kin: Kinematics, stiffness: np.ndarray, error: np.ndarray,
     zeta : float
         Damping ratio.
     """
-    Ks = np.sqrt(stiffness)
-    Ls = _sqrtm_spd(Lam)
-    D = zeta * (Ls * Ks[None, :] + Ks[:, None] * Ls)
-    return stiffness * error + D @ velocity_error
+    return stiffness * error + damping_matrix(Lam, stiffness, zeta) @ velocity_error
 
 
 class GravityCompensation:
@@ -104,26 +108,47 @@ class GravityCompensation:
     ----------
     damping : float
         ``c`` in 1/s; scaled by each joint's inertia so the light wrist joints stay stable.
+    posture_stiffness : float
+        Optional null-space posture spring (Nm/rad) towards ``posture``, projected through the
+        dynamically consistent null space of the TCP so it never moves the TCP: the teacher's
+        other hand keeping the elbow near its rest posture. 0 (default) is pure gravity
+        compensation.
+    posture : ndarray, shape (7,)
+        Rest configuration of that spring.
+    refresh : int
+        Steps between updates of the inertia-dependent terms.
     """
 
-    def __init__(self, damping: float = GRAVITY_DAMPING, refresh: int = REFRESH) -> None:
+    def __init__(self, damping: float = GRAVITY_DAMPING, posture_stiffness: float = 0.0,
+                 posture: np.ndarray = HOME, refresh: int = REFRESH) -> None:
         self.damping = damping
+        self.posture_stiffness = posture_stiffness
+        self.posture = np.asarray(posture, dtype=float)
         self.refresh = refresh
         self.kin: Kinematics | None = None
         self._mdiag = np.ones(7)
+        self._N: np.ndarray | None = None
         self._count = 0
 
-    def torques(self, kin: Kinematics, dq: np.ndarray) -> np.ndarray:
+    def torques(self, kin: Kinematics, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Joint torques (7,); refreshes the inertia terms when ``kin.mass`` is given."""
         if kin.mass is not None:
             self._mdiag = np.diag(kin.mass).copy()
-        return kin.gravity - self.damping * self._mdiag * dq[:7]
+            if self.posture_stiffness:
+                Lam, Minv = cartesian_inertia(kin)
+                J = kin.jacobian
+                self._N = np.eye(7) - J.T @ (Minv @ J.T @ Lam).T
+        tau = kin.gravity - self.damping * self._mdiag * dq[:7]
+        if self.posture_stiffness and self._N is not None:
+            tau = tau + self._N @ (self.posture_stiffness * (self.posture - q[:7]))
+        return tau
 
     def __call__(self, world: World) -> None:
         arm = world.arm
         arm.read()
         self.kin = arm.model.kinematics(arm.q, arm.dq, mass=self._count % self.refresh == 0)
         self._count += 1
-        arm.apply(self.torques(self.kin, arm.dq))
+        arm.apply(self.torques(self.kin, arm.q, arm.dq))
 
 
 class CartesianImpedance:
@@ -191,9 +216,7 @@ class CartesianImpedance:
     def _refresh(self, kin: Kinematics) -> None:
         Lam, Minv = cartesian_inertia(kin)
         J = kin.jacobian
-        Ks = np.sqrt(self.stiffness)
-        Ls = _sqrtm_spd(Lam)
-        self._D = self.zeta * (Ls * Ks[None, :] + Ks[:, None] * Ls)
+        self._D = damping_matrix(Lam, self.stiffness, self.zeta)
         self._N = np.eye(7) - J.T @ (Minv @ J.T @ Lam).T
         self._mdiag = np.diag(kin.mass).copy()
         self._dn = (2.0 * np.sqrt(self.null_stiffness * self._mdiag)

@@ -83,6 +83,9 @@ _Region = tuple[tuple[float, float, float, float], tuple[float, float], tuple[fl
 
 _PICK: _Region = ((0.40, 0.55, -0.26, -0.10), (-0.5, 0.5), (0.46, -0.16, 0.0))
 _PLACE: _Region = ((0.44, 0.58, 0.10, 0.24), (-0.5, 0.5), (0.50, 0.16, 0.0))
+# pour containers: long (y) axis about 45 degrees left of x (the side-grasp approach)
+_SOURCE: _Region = ((0.42, 0.52, -0.22, -0.10), (-1.05, -0.55), (0.46, -0.16, -0.785))
+_TARGET: _Region = ((0.45, 0.56, 0.10, 0.22), (-1.05, -0.55), (0.50, 0.16, -0.785))
 
 _LAYOUTS: dict[str, dict] = {
     "tabletop": {
@@ -90,7 +93,7 @@ _LAYOUTS: dict[str, dict] = {
         "objects": {
             "apple": ((0.38, 0.55, -0.30, -0.05), (-np.pi, np.pi), (0.45, -0.12, 0.0)),
             "plate": ((0.45, 0.62, 0.05, 0.28), (-np.pi, np.pi), (0.52, 0.17, 0.0)),
-            "potted_meat_can": ((0.33, 0.50, -0.10, 0.15), (-np.pi, np.pi), (0.37, 0.02, 0.0)),
+            "potted_meat_can": ((0.33, 0.50, -0.10, 0.15), (-np.pi, np.pi), (0.36, -0.01, 0.0)),
             "cracker_box": ((0.52, 0.68, -0.30, 0.00), (-np.pi, np.pi), (0.62, -0.12, 0.0)),
             "master_chef_can": ((0.33, 0.48, -0.32, -0.18), (-np.pi, np.pi), (0.36, -0.27, 0.0)),
         },
@@ -110,8 +113,8 @@ _TASKS: dict[str, dict] = {
                    "roles": {"pick": ("apple", _PICK), "place": ("plate", _PLACE)}},
     "pick_pour": {"doc": "pick a container holding particles and pour into another "
                          "(source=, target=)",
-                  "roles": {"source": ("potted_meat_can", _PICK),
-                            "target": ("cracker_box", _PLACE)}},
+                  "roles": {"source": ("potted_meat_can", _SOURCE),
+                            "target": ("cracker_box", _TARGET)}},
     "insert": {"doc": "pick the bearing ring and slide it onto the station shaft (ring=, station=)",
                "roles": {"ring": ("bearing_ring", _PICK), "station": ("measurement_station", _PLACE)}},
     "pick": {"doc": "pick one object and lift it (pick=)", "roles": {"pick": ("apple", _PICK)}},
@@ -120,7 +123,7 @@ _TASKS: dict[str, dict] = {
 SCENES: dict[str, str] = {name: v["doc"] for name, v in {**_LAYOUTS, **_TASKS}.items()}
 """Scene name -> one-line description (for the CLI and the TUI)."""
 
-DEFAULT_PARTICLES = 12
+DEFAULT_PARTICLES = 10
 
 
 def _footprint(label: str) -> float:
@@ -161,7 +164,7 @@ def make_scene(name: str, seed: int | None = None, **overrides) -> SceneSpec:
     **overrides
         For task scenes, the object of a role (``pick="potted_meat_can"``, ``place="plate"``,
         ``source=``, ``target=``, ``ring=``, ``station=``); ``particles=`` the number of pour
-        particles in a pour source (default 12); for any scene ``label=(x, y, yaw)`` pins an object.
+        particles in a pour source (default 10); for any scene ``label=(x, y, yaw)`` pins an object.
 
     Returns
     -------

@@ -54,7 +54,7 @@ def dtw(x: np.ndarray, y: np.ndarray, band: float = 0.25) -> tuple[float, np.nda
     for i in range(n):
         a, b = lo[i], hi[i]
         c = np.linalg.norm(x[i] - y[a:b], axis=1)
-        diag_or_up = np.minimum(prev[a : b], prev[a + 1 : b + 1])
+        diag_or_up = np.minimum(prev[a:b], prev[a + 1 : b + 1])
         cum = np.cumsum(c)
         row = cum + np.minimum.accumulate(diag_or_up + c - cum)
         acc[i, a:b] = row

@@ -6,8 +6,9 @@ Rules (per phase sample ``s`` and compared dimension ``d``, ``sd`` = predicted s
 * ``a`` dominates ``s`` iff it wins at least one dimension and ``b`` wins none (ties are allowed:
   two equally certain, or equally uncertain, dimensions do not decide); symmetrically for ``b``;
   ``conflict`` iff both win some dimension; ``none`` iff every dimension ties.
-* Compatible iff there is no conflict sample, each KMP dominates at least one region, and the
-  ``none`` samples are at most ``max_none`` of the phase.
+* Compatible iff there is no conflict sample (``max_conflict``, default 0, relaxes this to a
+  fraction of the phase), each KMP dominates at least one region, and the ``none`` samples are
+  at most ``max_none`` of the phase.
 * The worst margin is the minimum over dominated samples of (the smallest std difference among the
   dimensions the owner wins) minus ``tau``; NaN when no sample is dominated.
 
@@ -83,7 +84,10 @@ def _regions(phase: np.ndarray, owner: np.ndarray) -> list[Region]:
     cuts = np.flatnonzero(owner[1:] != owner[:-1]) + 1
     starts = np.concatenate([[0], cuts])
     ends = np.concatenate([cuts - 1, [len(owner) - 1]])
-    return [Region(float(phase[s]), float(phase[e]), str(owner[s])) for s, e in zip(starts, ends, strict=True)]
+    return [
+        Region(float(phase[s]), float(phase[e]), str(owner[s]))
+        for s, e in zip(starts, ends, strict=True)
+    ]
 
 
 def compatibility(
@@ -93,6 +97,7 @@ def compatibility(
     *,
     dims: tuple[int, ...] | None = None,
     max_none: float = 0.25,
+    max_conflict: float = 0.0,
     phase: np.ndarray | int = 200,
 ) -> CompatibilityReport:
     """Check whether the phase splits into regions each dominated by exactly one KMP.
@@ -107,6 +112,8 @@ def compatibility(
         Output dimensions compared; default the pose dimensions 0..5.
     max_none : float
         Largest allowed fraction of undominated samples.
+    max_conflict : float
+        Largest allowed fraction of conflict samples (0: none allowed, the paper's rule).
     phase : array (S,) or int
         Phase samples; an int means ``linspace(0, 1, S)``.
 
@@ -142,23 +149,35 @@ def compatibility(
     regions = _regions(phase, owner)
     n_conflict = int(np.sum(owner == "conflict"))
     none_frac = float(np.mean(owner == "none"))
-    if n_conflict:
+    if n_conflict > max_conflict * len(phase):
         first = next(r for r in regions if r.owner == "conflict")
-        ok, reason = False, (
-            f"dimensions disagree on {n_conflict} of {len(phase)} phase samples "
-            f"(first conflict at s = {first.start:.2f}..{first.end:.2f})"
+        ok, reason = (
+            False,
+            (
+                f"dimensions disagree on {n_conflict} of {len(phase)} phase samples "
+                f"(first conflict at s = {first.start:.2f}..{first.end:.2f})"
+            ),
         )
     elif not (owner == "a").any() or not (owner == "b").any():
         missing = "a" if not (owner == "a").any() else "b"
-        ok, reason = False, (
-            f"{missing} never dominates: its std is never lower than the other's by more than "
-            f"tau = {tau:g}"
+        ok, reason = (
+            False,
+            (
+                f"{missing} never dominates: its std is never lower than the other's by more than "
+                f"tau = {tau:g}"
+            ),
         )
     elif none_frac > max_none:
-        ok, reason = False, (
-            f"no KMP dominates {100 * none_frac:.0f}% of the phase (allowed {100 * max_none:.0f}%)"
+        ok, reason = (
+            False,
+            (
+                f"no KMP dominates {100 * none_frac:.0f}% of the phase "
+                f"(allowed {100 * max_none:.0f}%)"
+            ),
         )
     else:
-        spans = ", ".join(f"{r.owner} {r.start:.2f}..{r.end:.2f}" for r in regions if r.owner != "none")
+        spans = ", ".join(
+            f"{r.owner} {r.start:.2f}..{r.end:.2f}" for r in regions if r.owner != "none"
+        )
         ok, reason = True, f"regions {spans}; worst margin {worst:.4f}"
     return CompatibilityReport(phase, owner, regions, worst, ok, reason, sd_a, sd_b, dims, tau)

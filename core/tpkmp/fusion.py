@@ -74,8 +74,11 @@ def local_to_world(
     a[:, :3, :3] = frame.rotation
     a[:, 3:6, 3:6] = quat_to_matrix(base) @ left_jacobian(mean[:, 3:6])
     a[:, 6:, 6:] = np.eye(cov.shape[-1] - 6)
-    return position, quaternion, mean[:, 6:].reshape(len(mean), -1)[:, 0], a @ cov @ np.swapaxes(
-        a, 1, 2
+    return (
+        position,
+        quaternion,
+        mean[:, 6:].reshape(len(mean), -1)[:, 0],
+        a @ cov @ np.swapaxes(a, 1, 2),
     )
 
 

@@ -16,14 +16,6 @@ from scipy.special import logsumexp
 __all__ = ["GMM"]
 
 
-def _log_gauss(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
-    """Log density of rows of ``x`` (n, D) under one Gaussian; returns (n,)."""
-    chol = np.linalg.cholesky(cov)
-    z = np.linalg.solve(chol, (x - mean).T)
-    log_det = 2.0 * np.sum(np.log(np.diag(chol)))
-    return -0.5 * (np.sum(z * z, axis=0) + log_det + len(mean) * np.log(2 * np.pi))
-
-
 @dataclass
 class GMM:
     """A Gaussian mixture whose first input column is the phase ``s``.
@@ -89,32 +81,38 @@ class GMM:
         return model
 
     def _log_joint(self, x: np.ndarray) -> np.ndarray:
-        cols = [
-            np.log(max(w, 1e-300)) + _log_gauss(x, m, c)
-            for w, m, c in zip(self.weights, self.means, self.covariances, strict=True)
-        ]
-        return np.stack(cols, axis=1)
+        """``log(pi_k N(x_n | mu_k, Sigma_k))``, shape (n, K); all components at once."""
+        chol = np.linalg.cholesky(self.covariances)  # (K, D, D)
+        diff = x[None, :, :] - self.means[:, None, :]  # (K, n, D)
+        z = np.linalg.solve(chol, np.swapaxes(diff, 1, 2))  # (K, D, n)
+        log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=1, axis2=2)), axis=1)
+        log_pdf = -0.5 * (
+            np.sum(z * z, axis=1) + (log_det + x.shape[1] * np.log(2 * np.pi))[:, None]
+        )
+        return (np.log(np.maximum(self.weights, 1e-300))[:, None] + log_pdf).T
 
     def _m_step(self, x: np.ndarray, resp: np.ndarray, reg: float) -> None:
         nk = resp.sum(axis=0) + 1e-12
         self.weights = nk / nk.sum()
         self.means = (resp.T @ x) / nk[:, None]
-        diff = x[None, :, :] - self.means[:, None, :]
-        cov = np.einsum("nk,kni,knj->kij", resp, diff, diff) / nk[:, None, None]
+        diff = x[None, :, :] - self.means[:, None, :]  # (K, n, D)
+        cov = np.swapaxes(diff * resp.T[:, :, None], 1, 2) @ diff / nk[:, None, None]
         self.covariances = cov + reg * np.eye(x.shape[1])
 
-    def regress(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def regress(self, s: np.ndarray, spread: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Gaussian mixture regression of ``xi`` given ``s``.
 
         Parameters
         ----------
         s : array, shape (N,)
+        spread : bool
+            Include the spread between the components' conditional means (law of total
+            covariance); False gives ``sum_k h_k Sigma_k`` only.
 
         Returns
         -------
         mean : ndarray, shape (N, D-1)
         cov : ndarray, shape (N, D-1, D-1)
-            Includes the spread between components (law of total covariance).
         """
         s = np.asarray(s, dtype=float).reshape(-1)
         mu_s = self.means[:, 0]
@@ -126,17 +124,19 @@ class GMM:
             - 0.5 * np.log(2 * np.pi * var_s)[None, :]
         )
         h = np.exp(log_h - logsumexp(log_h, axis=1, keepdims=True))  # (N, K)
-        cond_mean = self.means[None, :, 1:] + (
-            (s[:, None] - mu_s[None, :]) / var_s[None, :]
-        )[..., None] * cross[None, :, :]  # (N, K, O)
-        cond_cov = self.covariances[:, 1:, 1:] - np.einsum("ki,kj->kij", cross, cross) / var_s[
-            :, None, None
-        ]
-        mean = np.einsum("nk,nko->no", h, cond_mean)
-        second = np.einsum("nk,kij->nij", h, cond_cov) + np.einsum(
-            "nk,nki,nkj->nij", h, cond_mean, cond_mean
+        cond_mean = (
+            self.means[None, :, 1:]
+            + ((s[:, None] - mu_s[None, :]) / var_s[None, :])[..., None] * cross[None, :, :]
+        )  # (N, K, O)
+        cond_cov = (
+            self.covariances[:, 1:, 1:]
+            - np.einsum("ki,kj->kij", cross, cross) / var_s[:, None, None]
         )
-        cov = second - np.einsum("ni,nj->nij", mean, mean)
+        mean = np.einsum("nk,nko->no", h, cond_mean)
+        cov = np.einsum("nk,kij->nij", h, cond_cov)
+        if spread:
+            cov += np.einsum("nk,nki,nkj->nij", h, cond_mean, cond_mean)
+            cov -= np.einsum("ni,nj->nij", mean, mean)
         return mean, 0.5 * (cov + np.swapaxes(cov, 1, 2))
 
 
@@ -160,4 +160,3 @@ def _kmeans_labels(x: np.ndarray, k: int, seed: int, iters: int = 20) -> np.ndar
             if np.any(labels == j):
                 c[j] = z[labels == j].mean(axis=0)
     return labels
-

@@ -10,6 +10,7 @@ IJRR 38(7), 2019: mean Eq. (17) ``k* (K + lambda Sigma)^-1 mu``, covariance Eq. 
 from __future__ import annotations
 
 import copy
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,7 @@ from scipy.linalg import cho_factor, cho_solve, solve_triangular, svd
 
 from core.tpkmp.serial import check_array, check_version
 
-__all__ = ["KERNELS", "KMP", "kernel_matrix"]
+__all__ = ["KERNELS", "KMP", "block_system", "kernel_matrix"]
 
 KERNELS = ("rbf", "matern52")
 KMP_VERSION = 1
@@ -38,7 +39,38 @@ def kernel_matrix(a: np.ndarray, b: np.ndarray, kernel: str, length_scale: float
     raise ValueError(f"kernel: unknown kernel {kernel!r}, expected one of {KERNELS}")
 
 
-def _block_system(k: np.ndarray, sigma: np.ndarray, lam: float) -> np.ndarray:
+_BASIS_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+_BASIS_LOCK = threading.Lock()
+
+
+def _row_basis(ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Numerical row space of a query kernel ``K* (T, N)``: ``K* = coeff @ basis.T``.
+
+    Thin SVD with the usual rank tolerance ``max(T, N) * eps * s_max``. The last few results are
+    cached by content, so local KMPs sharing reference phases (every frame of a fitted TP-KMP)
+    and repeated phase grids pay for one SVD.
+
+    Returns
+    -------
+    basis : ndarray, shape (N, r)
+    coeff : ndarray, shape (T, r)
+    """
+    key = (ks.shape, hash(ks.tobytes()))
+    with _BASIS_LOCK:
+        hit = _BASIS_CACHE.get(key)
+    if hit is not None:
+        return hit
+    u, d, vt = svd(ks, full_matrices=False, lapack_driver="gesdd", check_finite=False)
+    rank = max(1, int(np.sum(d > d[0] * max(ks.shape) * np.finfo(float).eps)))
+    out = (vt[:rank].T.copy(), u[:, :rank] * d[:rank])
+    with _BASIS_LOCK:
+        while len(_BASIS_CACHE) >= 8:
+            _BASIS_CACHE.pop(next(iter(_BASIS_CACHE)))
+        _BASIS_CACHE[key] = out
+    return out
+
+
+def block_system(k: np.ndarray, sigma: np.ndarray, lam: float) -> np.ndarray:
     """``K (x) I_O + lam * blockdiag(Sigma)``, shape (N*O, N*O)."""
     n, o = sigma.shape[:2]
     big = k[:, None, :, None] * np.eye(o)[None, :, None, :]
@@ -118,7 +150,13 @@ class KMP:
             if not value > 0:
                 raise ValueError(f"{name}: must be > 0, got {value}")
         model = cls(
-            s, mu, sigma, kernel, float(length_scale), float(lambda_mean), float(lambda_cov),
+            s,
+            mu,
+            sigma,
+            kernel,
+            float(length_scale),
+            float(lambda_mean),
+            float(lambda_cov),
             None if cov_scale is None else float(cov_scale),
         )
         model._factor()
@@ -126,9 +164,19 @@ class KMP:
 
     def _factor(self) -> None:
         k = kernel_matrix(self.s, self.s, self.kernel, self.length_scale)
-        chol_mean = cho_factor(_block_system(k, self.sigma, self.lambda_mean), lower=True)
+        chol_mean = cho_factor(
+            block_system(k, self.sigma, self.lambda_mean),
+            lower=True,
+            overwrite_a=True,
+            check_finite=False,
+        )
         self._alpha = cho_solve(chol_mean, self.mu.reshape(-1)).reshape(self.mu.shape)
-        self._chol_cov = cho_factor(_block_system(k, self.sigma, self.lambda_cov), lower=True)
+        self._chol_cov = cho_factor(
+            block_system(k, self.sigma, self.lambda_cov),
+            lower=True,
+            overwrite_a=True,
+            check_finite=False,
+        )
 
     @property
     def n_reference(self) -> int:
@@ -171,10 +219,8 @@ class KMP:
         ks = kernel_matrix(s, self.s, self.kernel, self.length_scale)
         mean = ks @ self._alpha
         o = self.n_outputs
-        u, d, vt = svd(ks, full_matrices=False, lapack_driver="gesdd")
-        rank = max(1, int(np.sum(d > d[0] * max(ks.shape) * np.finfo(float).eps)))
-        basis = vt[:rank].T  # (N, r)
-        coeff = u[:, :rank] * d[:rank]  # (T, r): k*_t = basis @ coeff_t
+        basis, coeff = _row_basis(ks)
+        rank = basis.shape[1]
         rhs = (basis[:, None, :, None] * np.eye(o)[None, :, None, :]).reshape(-1, rank * o)
         v = solve_triangular(self._chol_cov[0], rhs, lower=True, check_finite=False)
         h = (v.T @ v).reshape(rank, o, rank, o)
@@ -207,8 +253,9 @@ class KMP:
     ) -> KMP:
         """A new KMP with via-points in its reference database.
 
-        Each via-point replaces the nearest reference point within ``tol`` in phase (default half
-        the median reference spacing), else it is appended.
+        Each via-point replaces the nearest reference point within ``tol`` in phase (default a
+        quarter of the median reference spacing), else it is appended. A via-point at phase 0 or 1
+        on a uniform grid replaces the start or goal (start / goal adaptation).
 
         Parameters
         ----------
@@ -222,7 +269,7 @@ class KMP:
         mu = np.asarray(mu, dtype=float).reshape(len(s), self.n_outputs)
         sigma = np.asarray(sigma, dtype=float).reshape(len(s), self.n_outputs, self.n_outputs)
         if tol is None:
-            tol = 0.5 * float(np.median(np.diff(np.sort(self.s)))) if self.n_reference > 1 else 0.0
+            tol = 0.25 * float(np.median(np.diff(np.sort(self.s)))) if self.n_reference > 1 else 0.0
         ref_s, ref_mu, ref_sigma = self.s.copy(), self.mu.copy(), self.sigma.copy()
         for sv, mv, cv in zip(s, mu, sigma, strict=True):
             near = int(np.argmin(np.abs(ref_s - sv)))

@@ -8,6 +8,7 @@ Sec. 5 (task-parameterized KMP).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,11 +21,13 @@ from core.tpkmp.kmp import KMP
 from core.tpkmp.poses import (
     Frame,
     continuous,
+    left_jacobian,
     quat_conjugate,
     quat_log,
     quat_mean,
     quat_multiply,
     quat_normalize,
+    quat_to_matrix,
 )
 from core.tpkmp.serial import check_array, check_version
 
@@ -33,7 +36,7 @@ __all__ = ["DEFAULTS", "TPKMP"]
 TPKMP_VERSION = 1
 
 DEFAULTS: dict = {
-    "n_components": 12,
+    "n_components": 15,
     "n_reference": 100,
     "kernel": "rbf",
     "length_scale": 0.05,
@@ -41,6 +44,8 @@ DEFAULTS: dict = {
     "lambda_cov": 5.0,
     "cov_scale": "auto",
     "gmm_reg": 1e-6,
+    "shrinkage": 0.3,
+    "gmr_spread": False,
     "gmm_init": "time",
     "gmm_samples": 200,
     "dtw_samples": 200,
@@ -54,6 +59,19 @@ variances at the reference phases match the GMR variances (geometric mean over p
 dimensions), so standard deviations are in the units of the data and ``tau`` in
 :func:`~core.tpkmp.compatibility.compatibility` means metres / radians. ``None`` keeps
 ``N / lambda_cov``; a float sets it.
+
+``shrinkage`` (beta) shrinks each reference covariance towards its diagonal,
+``(1 - beta) Sigma + beta diag(Sigma)``. With few demonstrations the spread of a frame that does
+not matter in a phase spans only ``n_demos - 1`` directions; without shrinkage the other
+directions look as certain as the regularisation floor and the product of Gaussians is pulled
+towards the wrong frame (measured on 4 synthetic pick-and-place demos: grasp error up to 22 mm
+without, < 3 mm with beta = 0.3).
+
+``gmr_spread`` adds the between-component spread to the GMR covariance (law of total
+covariance). Off by default: a broad component's linear regression extrapolated far from its
+centre has a wrong mean, and even at a small responsibility its spread term inflates the
+variance where the demonstrations agree (measured, 6 seeds x 8 scenes, worst grasp / place error
+2.7 / 17.8 mm with it, 0.5 / 1.5 mm without).
 """
 
 
@@ -65,14 +83,26 @@ def _interp_rows(x: np.ndarray, idx: np.ndarray) -> np.ndarray:
     return (1.0 - t) * x[lo] + t * x[hi]
 
 
+def _alignment_features(local: dict, gripper: np.ndarray, names: list[str]) -> np.ndarray:
+    """DTW features, shape (H, 2 P + 1): distance to each frame origin, height along each frame's
+    z axis, gripper opening. All are invariant to a rigid transform of the world. (Measured on
+    synthetic pick-and-place: the worst spread of the aligned height drops from 3-8 cm with raw
+    local positions, whose shape differs with the scene geometry, to 1.4-2.8 cm.)"""
+    cols = [np.linalg.norm(local[n][0], axis=1) for n in names]
+    cols += [local[n][0][:, 2] for n in names]
+    return np.column_stack([*cols, gripper])
+
+
 def _local_kmp(s: np.ndarray, xi: np.ndarray, hyper: dict) -> KMP:
     """GMM over (s, xi), GMR at N phases, KMP on that reference database."""
     gmm = GMM.fit(
         np.column_stack([s, xi]), hyper["n_components"], hyper["gmm_init"], hyper["gmm_reg"]
     )
     s_ref = np.linspace(0.0, 1.0, int(hyper["n_reference"]))
-    mu, sigma = gmm.regress(s_ref)
-    sigma = sigma + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
+    mu, sigma = gmm.regress(s_ref, spread=bool(hyper["gmr_spread"]))
+    beta = float(hyper["shrinkage"])
+    diag = np.eye(xi.shape[1]) * np.diagonal(sigma, axis1=1, axis2=2)[:, None, :]
+    sigma = (1.0 - beta) * sigma + beta * diag + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
     auto = hyper["cov_scale"] == "auto"
     kmp = KMP.from_reference(
         s_ref,
@@ -117,15 +147,12 @@ class TPKMP:
     composition_report: object = None
 
     @classmethod
-    def fit(
-        cls, demos: list[Demonstration], frames: list[str] | None = None, **hyper
-    ) -> TPKMP:
+    def fit(cls, demos: list[Demonstration], frames: list[str] | None = None, **hyper) -> TPKMP:
         """Learn from demonstrations.
 
         Each demo is projected into every frame (``xi_p = A_p^-1 (xi - b_p)``); demos are aligned
-        by DTW on the concatenated local positions and the gripper (invariant to where the world
-        frame is) onto the demo of median length, giving a common phase; then per frame a GMM /
-        GMR gives the reference database of one local KMP.
+        by DTW (:func:`_alignment_features`) onto the demo of median length, giving a common
+        phase; then per frame a GMM / GMR gives the reference database of one local KMP.
 
         Parameters
         ----------
@@ -149,12 +176,9 @@ class TPKMP:
             missing = [n for n in names if n not in demo.frames]
             if missing:
                 raise KeyError(f"demonstration {i} has no frame {missing[0]!r}")
-        local = [
-            {n: d.frames[n].to_local(d.position, d.quaternion) for n in names} for d in demos
-        ]
+        local = [{n: d.frames[n].to_local(d.position, d.quaternion) for n in names} for d in demos]
         features = [
-            np.column_stack([*(loc[n][0] for n in names), d.gripper])
-            for loc, d in zip(local, demos, strict=True)
+            _alignment_features(loc, d.gripper, names) for loc, d in zip(local, demos, strict=True)
         ]
         ref, indices = align_indices(
             features, max_samples=int(hp["dtw_samples"]), band=float(hp["dtw_band"])
@@ -241,6 +265,58 @@ class TPKMP:
         p, q, g, c = (np.stack(x) for x in zip(*mapped, strict=True))
         pos, quat, grip, cov = fuse_poses(p, q, g, c, int(self.hyper.get("fusion_iterations", 3)))
         return Trajectory(phase, pos, continuous(quat), grip, cov, self.duration)
+
+    def with_via_point(
+        self,
+        frames: dict[str, Frame],
+        phase: float,
+        position: np.ndarray,
+        quaternion: np.ndarray,
+        gripper: float | None = None,
+        std: tuple[float, float, float] = (1e-3, 1e-2, 1e-3),
+    ) -> TPKMP:
+        """A copy whose prediction passes through a world pose at ``phase`` (e.g. start / goal).
+
+        The pose is projected into every frame (for the given frame poses) and inserted into each
+        local reference database (:meth:`KMP.with_via_points`), so the fused prediction for these
+        frames goes through it; for other frames the via-point moves with its frames.
+
+        Parameters
+        ----------
+        frames : dict of str to Frame
+        phase : float
+            In [0, 1].
+        position : array, shape (3,)
+        quaternion : array, shape (4,)
+        gripper : float, optional
+            Finger opening; None leaves the gripper free (the local prediction, unit variance).
+        std : (float, float, float)
+            Standard deviations of the via-point: position (m), orientation (rad), gripper (m).
+        """
+        out = copy.copy(self)
+        out.kmps = dict(self.kmps)
+        out.composition_report = None
+        world_cov = np.diag([std[0] ** 2] * 3 + [std[1] ** 2] * 3 + [std[2] ** 2])
+        for name in self.frame_names:
+            if name not in frames:
+                raise KeyError(f"missing frame {name!r}: the model needs {self.frame_names}")
+            frame, kmp = frames[name], self.kmps[name]
+            local_p, local_q = frame.to_local(np.asarray(position, float), quaternion)
+            r = quat_log(quat_multiply(quat_conjugate(self.aux[name]), local_q))
+            mean = np.concatenate([local_p, r, [0.0]])
+            a = np.eye(7)
+            a[:3, :3] = frame.rotation
+            base = quat_multiply(frame.quaternion, self.aux[name])
+            a[3:6, 3:6] = quat_to_matrix(base) @ left_jacobian(r)
+            a_inv = np.linalg.inv(a)
+            cov = a_inv @ world_cov @ a_inv.T
+            if gripper is None:
+                mean[6] = kmp.predict_mean([phase])[0, 6]
+                cov[6, :], cov[:, 6], cov[6, 6] = 0.0, 0.0, 1.0
+            else:
+                mean[6] = gripper
+            out.kmps[name] = kmp.with_via_points([phase], mean[None], cov[None])
+        return out
 
     def to_dict(self) -> dict:
         """Plain data (lists, floats, strings) with a format version; see :meth:`from_dict`."""

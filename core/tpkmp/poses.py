@@ -124,7 +124,7 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 def left_jacobian(r: np.ndarray) -> np.ndarray:
-    """SO(3) left Jacobian ``J_l(r)``: ``exp(r + d) ~ exp(J_l(r) d) exp(r)``, (..., 3) -> (..., 3, 3)."""
+    """SO(3) left Jacobian, ``exp(r + d) ~ exp(J_l(r) d) exp(r)``; (..., 3) -> (..., 3, 3)."""
     r = np.asarray(r, dtype=float)
     theta = np.linalg.norm(r, axis=-1)[..., None, None]
     small = theta < 1e-4
@@ -148,7 +148,7 @@ def left_jacobian_inv(r: np.ndarray) -> np.ndarray:
     return np.eye(3) - 0.5 * k + c * (k @ k)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Frame:
     """A rigid frame (task parameter): origin and orientation in the world.
 

@@ -20,7 +20,7 @@ from core.vlm.reasoner import Reasoner, make_reasoner
 from core.vlm.schema import SkillSchema
 from core.vlm.writer import schema_for_action
 
-__all__ = ["evaluate", "judge", "load_cases", "seed_schemas"]
+__all__ = ["evaluate", "judge", "load_cases", "scene_observation", "seed_schemas"]
 
 DEFAULT = Path(__file__).resolve().parents[2] / "benchmarks" / "decide_cases.yaml"
 
@@ -37,12 +37,17 @@ def seed_schemas() -> list[SkillSchema]:
     ]
 
 
+def scene_observation(scene: dict | list) -> Observation:
+    """An observation from a scene file's data: ``{objects: [{label, position, size, ...}]}``."""
+    objs = scene["objects"] if isinstance(scene, dict) else scene
+    return Observation([DetectedObject.from_dict({"quaternion": [0, 0, 0, 1], **o})
+                        for o in objs])
+
+
 def load_cases(path: str | Path = DEFAULT) -> tuple[dict[str, Observation], list[dict]]:
     """(scenes by name, cases: tuned then held-out) from the YAML file."""
     data = yaml.safe_load(Path(path).read_text())
-    scenes = {name: Observation([DetectedObject.from_dict({"quaternion": [0, 0, 0, 1], **o})
-                                 for o in objs])
-              for name, objs in data["scenes"].items()}
+    scenes = {name: scene_observation(scene) for name, scene in data["scenes"].items()}
     cases = list(data.get("cases", [])) + list(data.get("heldout", []))
     for c in cases:
         if c["scene"] not in scenes:
@@ -84,7 +89,9 @@ def evaluate(reasoner: Reasoner, path: str | Path = DEFAULT) -> dict:
     t0 = time.perf_counter()
     for c in cases:
         ok, got = judge(reasoner, c, scenes[c["scene"]], skills)
-        sec = "heldout" if c.get("heldout") else "tuned"
+        sec = "tuned" if not c.get("heldout") else \
+            ("heldout" if c.get("batch", 1) == 1 else f"heldout_{c['batch']}")
+        tally.setdefault(sec, [0, 0])
         tally[sec][0] += ok
         tally[sec][1] += 1
         if not ok:

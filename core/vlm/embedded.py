@@ -14,8 +14,17 @@ import threading
 import numpy as np
 
 from core.perception.types import Observation
+from core.robot.objects import OBJECTS, base_label
 from core.vlm import writer
-from core.vlm.grounding import Mention, Parse, parse_command
+from core.vlm.grounding import (
+    DETERMINERS,
+    MODAL_SUBJECTS,
+    PRONOUNS,
+    QUESTION_STARTS,
+    Mention,
+    Parse,
+    parse_command,
+)
 from core.vlm.motion import MotionSummary
 from core.vlm.reasoner import (
     CompositionPart,
@@ -30,9 +39,17 @@ from core.vlm.schema import SkillSchema
 __all__ = ["PROTOTYPES", "EmbeddedReasoner", "embed"]
 
 T_ACTION = 0.42
-"""Minimum cosine between a verb-less command and an action prototype to take that action."""
+"""Minimum cosine between a verb-less command and an action prototype to take that action.
+
+Calibrated on all-MiniLM-L6-v2: paraphrases with verbs no table knows score 0.64-0.84 against
+their action ("plonk the apple on the plate" 0.68, "the apple belongs on the plate" 0.76), while
+commands no prototype describes score 0.19-0.38 ("bake a cake" 0.38, random letters 0.19)."""
 T_CHAT = 0.45
 """Minimum cosine to a small-talk prototype for a command without verbs to be small talk."""
+
+CHAT_MARGIN = 0.15
+"""A verb-less command without a detected object is small talk when its chat similarity is
+within this margin of its best action similarity."""
 
 PROTOTYPES: dict[str, tuple[str, ...]] = {
     "place": ("pick up the object and place it on the object", "put the object on the object",
@@ -60,7 +77,9 @@ PROTOTYPES: dict[str, tuple[str, ...]] = {
     "squeeze": ("squeeze the object",), "fold": ("fold the towel",),
     "chat": ("hello", "hi there, how are you doing?", "thank you very much", "good job, well done",
              "what can you do?", "which skills do you know?", "who are you?", "goodbye",
-             "what do you see on the table?", "help", "nice to meet you"),
+             "what do you see on the table?", "help", "nice to meet you", "tell me a joke",
+             "my name is Sam", "the weather is nice today", "I am tired", "I like that",
+             "that is interesting", "never mind"),
 }
 """Action name -> prototype sentences (objects written as 'the object')."""
 
@@ -90,7 +109,15 @@ def embed(texts: list[str]) -> np.ndarray:
     """Unit-norm sentence embeddings, cached per text; shape (n, 384)."""
     todo = [t for t in dict.fromkeys(texts) if t not in _CACHE]
     if todo:
-        vecs = _model().encode(todo, normalize_embeddings=True, convert_to_numpy=True)
+        import torch
+        model = _model()
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # short batches: 1 thread is ~20x faster on a busy 2-core box
+        try:
+            vecs = model.encode(todo, normalize_embeddings=True, convert_to_numpy=True,
+                                show_progress_bar=False)
+        finally:
+            torch.set_num_threads(threads)
         for t, v in zip(todo, vecs, strict=True):
             _CACHE[t] = np.asarray(v, dtype=np.float32)
     return np.stack([_CACHE[t] for t in texts]) if texts else np.zeros((0, 384), np.float32)
@@ -158,25 +185,33 @@ class EmbeddedReasoner:
         labels = obs.labels()
         p = parse_command(command, labels)
         masked = p.masked()
+        embed([masked, command])  # one batch: both are cached for the scores below
         scores = self.action_scores(masked)
         verbless = not p.phases and not p.unknown_actions
         grounded = [m for m in p.mentions if m.known]
-        if verbless and (p.question or not grounded) and \
-                (scores["chat"] >= self.t_chat or p.question or not p.tokens):
+        best_task = max(v for k, v in scores.items() if k != "chat")
+        chatty = scores["chat"] >= self.t_chat or scores["chat"] + CHAT_MARGIN >= best_task
+        if verbless and (p.question or not grounded) and (chatty or p.question or not p.tokens):
             return self._reply(command, p, obs, skills, scores["chat"])
-        skill_verbs = {v: s for s in skills for v in (*s.verbs, *s.skill_name.split("_"))}
+        skill_verbs = {v: s for s in skills for v in (*s.skill_name.split("_"), *s.verbs)
+                       if v not in ("and", "the", "a", "of", "to")}
         for word, capability in p.unknown_actions:
             owner = skill_verbs.get(word)
             if owner is not None:
                 return self._bind(owner, p, obs, skills, 0.8, f"the skill's verb {word!r}")
             return MatchResult("no_match", missing=capability, score=0.9,
                                reason=f"no skill can {capability} (verb {word!r})")
+        rest = [t for t in masked.split() if t not in ("object", "please", "the", "a", "an", "and")]
+        if verbless and grounded and not rest:
+            names = " and the ".join(m.text for m in grounded)
+            return MatchResult("clarify", question=f"What should I do with the {names}?",
+                               score=0.5, reason="objects named without an action")
         seq, action, conf, how = self._required(p, masked)
         if verbless:
             if action == "chat":
                 return self._reply(command, p, obs, skills, scores["chat"])
             if conf < self.t_action:
-                return MatchResult("no_match", missing=p.tokens[0] if p.tokens else "action",
+                return MatchResult("no_match", missing=_leading_verb(p) or "this action",
                                    score=1.0 - conf,
                                    reason=f"the command resembles no known action "
                                           f"(best {action} at {conf:.2f})")
@@ -184,18 +219,19 @@ class EmbeddedReasoner:
                 owner = skill_verbs.get(action)
                 if owner is not None:
                     return self._bind(owner, p, obs, skills, conf, f"the skill's verb {action}")
-                return MatchResult("no_match", missing=action, score=conf,
+                verb = _leading_verb(p)
+                return MatchResult("no_match", missing=verb or action, score=conf,
                                    reason=f"closest action is {action} ({conf:.2f}), which no "
                                           "skill does")
         sims = self.skill_scores(command, skills)
         goal = [ph for ph in seq if ph != "grasp"]
-        eligible = [s for s in skills if set(seq) <= set(s.phases())
-                    and (not goal or s.phases()[-1] == goal[-1] or goal[-1] in s.phases())]
+        eligible = [s for s in skills if set(seq) <= set(s.phases())]
         if not eligible:
             covered = set().union(*(set(s.phases()) for s in skills)) if skills else set()
-            gap = [ph for ph in seq if ph not in covered]
+            gap = [ph for ph in goal if ph not in covered] or \
+                [ph for ph in seq if ph not in covered]
             missing = gap[0] if gap else "+".join(goal)
-            why = (f"no skill has a {missing} phase" if gap else
+            why = (f"no skill has {_a(missing)} phase" if gap else
                    f"no single skill does {' then '.join(goal)}")
             return MatchResult("no_match", missing=missing, score=conf,
                                reason=f"{why} ({how})")
@@ -211,6 +247,11 @@ class EmbeddedReasoner:
             return MatchResult("clarify", question=problem, score=score,
                                reason=f"{skill.skill_name} fits ({how}) but an object is unclear")
         bindings, question = bind_roles(skill, p, obs)
+        grasp_role = skill.role_of("grasp")
+        held = bindings.get(grasp_role) if question is None else None
+        if held is not None and not _graspable(held):
+            question = (f"I can't pick up the {held.replace('_', ' ')} (it is not graspable). "
+                        "Which object should I move?")
         if question is not None:
             return MatchResult("clarify", question=question, score=score,
                                reason=f"{skill.skill_name} fits ({how}); a role is unbound")
@@ -222,14 +263,23 @@ class EmbeddedReasoner:
                chat: float) -> MatchResult:
         t = set(p.tokens)
         names = ", ".join(s.skill_name for s in skills) or "none yet"
-        if t & {"see", "objects", "detect", "detected", "view", "table", "scene"}:
+        known = [m for m in p.mentions if len(m.candidates) == 1]
+        if p.question and known:
+            o = obs.get(known[0].candidates[0])
+            text = (f"The {o.label} is at ({o.position[0]:.2f}, {o.position[1]:.2f}, "
+                    f"{o.position[2]:.2f}) m, size {o.size[0]:.3f} x {o.size[1]:.3f} x "
+                    f"{o.size[2]:.3f} m.")
+        elif t & {"see", "objects", "detect", "detected", "view", "table", "scene"}:
             text = "I can see: " + (", ".join(obs.labels()) or "nothing") + "."
-        elif t & {"thanks", "thank", "great", "good", "nice", "well", "cheers", "awesome"}:
+        elif t & {"thanks", "thank", "great", "cheers", "awesome"} or \
+                {"good", "job"} <= t or {"well", "done"} <= t:
             text = "You're welcome. What should I do next?"
         elif t & {"hello", "hi", "hey", "morning", "evening", "greetings"}:
             text = f"Hello! I can run these skills: {names}. Tell me what to do."
         elif t & {"bye", "goodbye"}:
             text = "Goodbye!"
+        elif not p.question and not t & {"help", "skills", "skill", "can", "able"}:
+            text = f"I'm here to run skills ({names}). What should I do?"
         else:
             text = (f"I know these skills: {names}. Ask me to use one with the objects in view, "
                     "or show me a new skill by demonstration.")
@@ -345,6 +395,24 @@ def _mention_problem(mentions: list[Mention], obs: Observation) -> str | None:
     return None
 
 
+def _leading_verb(p: Parse) -> str | None:
+    """The command's first word when it reads as an imperative verb ("juggle the apple")."""
+    if not p.tokens:
+        return None
+    first = p.tokens[1] if p.tokens[0] == "please" and len(p.tokens) > 1 else p.tokens[0]
+    if first in DETERMINERS or first in PRONOUNS or first in QUESTION_STARTS or \
+            first in MODAL_SUBJECTS or first in ("please", "i'm", "im", "let's", "lets"):
+        return None
+    if p.mentions and p.mentions[0].start == 0:
+        return None
+    return first
+
+
+def _graspable(label: str) -> bool:
+    model = OBJECTS.get(base_label(label))
+    return model.graspable if model is not None else True
+
+
 def _a(text: str) -> str:
     return f"an {text}" if text[:1] in "aeiou" else f"a {text}"
 
@@ -360,9 +428,7 @@ def bind_roles(skill: SkillSchema, p: Parse, obs: Observation) -> tuple[dict[str
     objs, targets = [], []
     for m in p.mentions:
         label = m.candidates[0]
-        if fill and m.hint == "object":
-            targets.append(label)
-        elif m.hint == "target":
+        if m.hint == "target" or (fill and m.hint == "object"):
             targets.append(label)
         else:
             objs.append(label)

@@ -84,7 +84,8 @@ ACTION_WORDS: dict[str, str] = {
 """Verbs of actions the seed skills cannot do -> the capability name reported as missing."""
 
 TARGET_PREPS = ("onto", "into", "on", "in", "inside", "to", "over", "atop", "toward", "towards",
-                "on top of", "in to", "on to", "above", "onto the top of")
+                "on top of", "in to", "on to", "above", "onto the top of", "beside", "near",
+                "by", "behind", "under", "underneath", "below", "against", "at", "next to")
 SOURCE_PREPS = ("from", "of", "out of", "with")
 DETERMINERS = ("the", "a", "an", "this", "that", "my", "your", "its", "some", "those", "these",
                "our", "his", "her")
@@ -284,7 +285,7 @@ def _unknown_nouns(tokens: list[str], used: list[bool], out: Parse) -> None:
 
 
 def lemma(word: str) -> str:
-    """The verb form found in the tables: 'moved' -> 'move', 'putting' -> 'put', 'pours' -> 'pour'."""
+    """The verb form the tables know: 'moved' -> 'move', 'putting' -> 'put', 'pours' -> 'pour'."""
     known = PHASE_VERBS.keys() | ACTION_WORDS.keys() | {"slide"}
     if word in known:
         return word
@@ -301,6 +302,8 @@ def _verbs(tokens: list[str], used: list[bool], out: Parse) -> None:
         if used[i]:
             continue
         t = lemma(raw)
+        if i > 0 and tokens[i - 1] in DETERMINERS:  # an adjective: "the empty box"
+            continue
         nxt = tokens[i + 1] if i + 1 < len(tokens) else ""
         if t == "slide":
             if any(w in ("onto", "over", "on") for w in tokens[i + 1:i + 6]):

@@ -10,7 +10,6 @@ requests use the embedded reasoner's deterministic code (no model is needed for 
 from __future__ import annotations
 
 import base64
-import json
 import mimetypes
 from pathlib import Path
 
@@ -229,7 +228,3 @@ def to_openai_messages(messages: list[dict]) -> list[dict]:
         else:
             out.append({"role": m["role"], "content": m["content"]})
     return out
-
-
-def dumps(obj: object) -> str:
-    return json.dumps(obj, ensure_ascii=False)

@@ -34,6 +34,11 @@ INSERT_SPEED = 0.06
 """Maximum mean descent speed (m/s) of a precise insertion."""
 INSERT_LATERAL = 0.006
 """Maximum lateral spread (m) of the TCP during a precise insertion descent."""
+INSERT_WINDOW = 0.05
+"""Length (m) of the final descent judged for speed and precision."""
+MIN_SWING = 0.003
+"""Smallest gripper opening change (m) read as a grasp: the fingers stop on the object, so an
+apple (7.5 cm) in the 8 cm gripper closes by only ~5 mm."""
 ABOVE_MARGIN = 0.03
 """Horizontal margin (m) beyond an object's half footprint that still counts as 'above' it."""
 
@@ -181,9 +186,10 @@ def _analyse(rec: Recording) -> _Demo:
     i_g = i_r = None
     if grasps and objects:
         i_g = grasps[0]
-        dists = {o["label"]: float(np.linalg.norm(rec.position[i_g] - o["position"]))
-                 for o in objects}
-        grasped = min(dists, key=dists.get)
+        dists = {o["label"]: _box_distance(rec.position[i_g], o) for o in objects}
+        centre = {o["label"]: float(np.linalg.norm(rec.position[i_g] - o["position"]))
+                  for o in objects}
+        grasped = min(dists, key=lambda lb: (round(dists[lb], 3), centre[lb]))
         events.append(MotionEvent("grasp", float(phase[i_g]), grasped,
                                   f"gripper closed {dists[grasped] * 100:.1f} cm from it"))
         evidence.append(f"grasp at phase {phase[i_g]:.2f}: nearest object {grasped} "
@@ -245,11 +251,18 @@ def _analyse(rec: Recording) -> _Demo:
 
 
 def _closed_mask(g: np.ndarray) -> np.ndarray:
-    """Gripper closed (True) per sample, thresholded midway with 1 cm minimum swing; shape (H,)."""
+    """Gripper closed (True) per sample, thresholded midway (``MIN_SWING`` at least); shape (H,)."""
     lo, hi = float(g.min()), float(g.max())
-    if hi - lo < 0.01:
+    if hi - lo < MIN_SWING:
         return np.zeros(g.shape, dtype=bool)
     return g < 0.5 * (lo + hi)
+
+
+def _box_distance(p: np.ndarray, o: dict) -> float:
+    """Distance (m) from a point to an object's oriented bounding box (0 inside)."""
+    local = Rotation.from_quat(o["quaternion"]).inv().apply(np.subtract(p, o["position"]))
+    excess = np.maximum(np.abs(local) - 0.5 * np.asarray(o["size"]), 0.0)
+    return float(np.linalg.norm(excess))
 
 
 def _hdist(p: np.ndarray, o: dict) -> float:
@@ -264,7 +277,9 @@ def _above(p: np.ndarray, objects: list[dict], containers_only: bool = False) ->
             continue
         top = o["position"][2] + 0.5 * o["size"][2]
         d = _hdist(p, o)
-        if p[2] > top - 0.01 and d < 0.5 * max(o["size"][:2]) + ABOVE_MARGIN and d < best_d:
+        # above the object's mid-height: the TCP may be inside a container when it lets go
+        if p[2] > top - 0.5 * o["size"][2] and d < 0.5 * max(o["size"][:2]) + ABOVE_MARGIN \
+                and d < best_d:
             best, best_d = o["label"], d
     return best
 
@@ -283,32 +298,46 @@ def _is_shaft(o: dict) -> bool:
 
 def _insert_descent(rec: Recording, phase: np.ndarray, i_g: int, end: int, others: list[dict],
                     events: list[MotionEvent], evidence: list[str]) -> str | None:
-    """A slow, laterally precise descent above a shaft-like object before the release."""
+    """A slow, laterally precise descent that takes the TCP below the top of a shaft.
+
+    The last ``INSERT_WINDOW`` metres of the descent (within 2 cm of the shaft axis, ending at
+    the lowest point before the release) must be slower than ``INSERT_SPEED`` with a lateral
+    spread under ``INSERT_LATERAL``, and end below the shaft's top (a place would stay above).
+    """
     for o in others:
         if not _is_shaft(o):
             continue
-        near = np.array([_hdist(rec.position[i], o) < 0.02 for i in range(i_g, end + 1)])
-        idx = np.arange(i_g, end + 1)[near]
-        if len(idx) < 10:
+        idx = np.arange(i_g, end + 1)
+        near = np.array([_hdist(rec.position[i], o) < 0.02 for i in idx])
+        if near.sum() < 10:
             continue
-        z = rec.position[idx, 2]
-        drop = float(z[0] - z.min())
-        if drop < 0.02:
+        k = int(np.argmin(np.where(near, rec.position[idx, 2], np.inf)))
+        start = k
+        while start > 0 and near[start - 1]:
+            start -= 1
+        run = idx[start:k + 1]
+        z = rec.position[run, 2]
+        z_min = float(z[-1])
+        top = o["position"][2] + 0.5 * o["size"][2]
+        first = int(np.nonzero(z < z_min + INSERT_WINDOW)[0][0])
+        window = run[first:]
+        drop = float(z[first] - z_min)
+        if len(window) < 5 or drop < 0.01:
             continue
-        k = int(np.argmin(z))
-        seg = idx[: k + 1]
-        dt = float(rec.time[seg[-1]] - rec.time[seg[0]]) or 1e-9
+        dt = float(rec.time[window[-1]] - rec.time[window[0]]) or 1e-9
         speed = drop / dt
-        lateral = float(np.ptp(rec.position[seg, :2], axis=0).max())
-        if speed < INSERT_SPEED and lateral < INSERT_LATERAL:
-            events.append(MotionEvent("descent", float(phase[seg[0]]), o["label"],
+        lateral = float(np.ptp(rec.position[window, :2], axis=0).max())
+        below = z_min < top - 0.01
+        if speed < INSERT_SPEED and lateral < INSERT_LATERAL and below:
+            events.append(MotionEvent("descent", float(phase[window[0]]), o["label"],
                                       f"{drop * 100:.1f} cm at {speed * 100:.1f} cm/s"))
-            evidence.append(f"slow vertical descent of {drop * 100:.1f} cm at {speed * 100:.1f} "
-                            f"cm/s (lateral spread {lateral * 1000:.1f} mm) onto the shaft of "
-                            f"{o['label']}: insert")
+            evidence.append(f"slow vertical descent ({speed * 100:.1f} cm/s, lateral spread "
+                            f"{lateral * 1000:.1f} mm) to {(top - z_min) * 100:.1f} cm below the "
+                            f"top of the shaft of {o['label']}: insert")
             return o["label"]
-        evidence.append(f"descent above {o['label']} too fast or imprecise for an insertion "
-                        f"({speed * 100:.1f} cm/s, {lateral * 1000:.1f} mm)")
+        evidence.append(f"descent above {o['label']} is no insertion ({speed * 100:.1f} cm/s, "
+                        f"lateral {lateral * 1000:.1f} mm, ends {(z_min - top) * 100:+.1f} cm "
+                        "from the shaft top)")
     return None
 
 

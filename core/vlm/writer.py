@@ -48,6 +48,9 @@ _TEXT = {
 }
 
 
+_STOP = {"and", "the", "a", "an", "of", "to", "on", "in", "into", "onto", "with", "skill", "it"}
+
+
 def _size(motion: MotionSummary, observation: Observation, label: str) -> str:
     size = motion.sizes.get(label)
     if size is None and label in observation:
@@ -80,7 +83,8 @@ def schema_for_action(action: str, labels: list[str], name: str,
     prims = [Primitive("grasp", 1, roles[0], f"grasp the {fmt[0]}")]
     if t["goal"] and len(roles) > 1:
         prims.append(Primitive(t["goal"], 2, roles[1], t["goal_desc"].format(*fmt)))
-    params = {r: Parameter(desc, lb) for r, desc, lb in zip(roles, t["roles"], labels, strict=False)}
+    params = {r: Parameter(desc, lb)
+              for r, desc, lb in zip(roles, t["roles"], labels, strict=False)}
     call = ", ".join(f"{r}={sizes.get(lb, lb)}" for r, lb in zip(roles, labels, strict=False))
     return SkillSchema(
         skill_name=name,
@@ -123,7 +127,8 @@ def write_schema(motion: MotionSummary, observation: Observation,
     sizes = {lb: _size(motion, observation, lb) for lb in labels}
     schema = schema_for_action(action, labels, name, sizes)
     if name_hint:
-        schema.verbs = sorted({*schema.verbs, *re.findall(r"[a-z]+", name_hint.lower())})
+        words = {w for w in re.findall(r"[a-z]+", name_hint.lower()) if w not in _STOP}
+        schema.verbs = sorted({*schema.verbs, *words})
     fixed, _ = verify_schema(schema, motion, observation)
     return fixed
 

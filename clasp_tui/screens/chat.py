@@ -1,0 +1,127 @@
+"""The main screen: the assistant's steps as a Markdown log, an input with history, a status bar."""
+
+from __future__ import annotations
+
+from rich.markdown import Markdown
+from rich.table import Table
+from rich.text import Text
+from textual.app import ComposeResult
+from textual.containers import Horizontal
+from textual.screen import Screen
+from textual.widgets import Footer, Header, Input, ProgressBar, RichLog, Static
+
+from clasp_tui.widgets.history import HistoryInput
+from core.assistant.events import Event
+
+__all__ = ["KIND_STYLE", "WELCOME", "ChatScreen", "EventLog"]
+
+KIND_STYLE = {
+    "you": ("you", "bold cyan"),
+    "info": ("info", "dim"),
+    "observation": ("observed", "green"),
+    "decision": ("decision", "bold yellow"),
+    "compatibility": ("compatible?", "magenta"),
+    "demo_request": ("request", "bold magenta"),
+    "demo_recorded": ("recorded", "blue"),
+    "skill_trained": ("trained", "blue"),
+    "skill_added": ("library", "blue"),
+    "execution": ("execute", "yellow"),
+    "outcome": ("outcome", "bold green"),
+    "reply": ("assistant", "bold white"),
+    "clarify": ("question", "bold yellow"),
+    "error": ("error", "bold red"),
+}
+"""Event kind -> (label shown in the log, its style)."""
+
+
+WELCOME = ("Hello! Tell me what to do with the objects on the table, type **teach** to show me "
+           "a new skill, or **/help**. F2 opens the skill library, F3 the plot of the last "
+           "composition (`/plot SKILL.FRAME SKILL.FRAME` compares any two local KMPs), F4 the "
+           "demonstration screen, F8 cancels, ctrl+p lists every action.")
+
+SAID_BY_NEXT_EVENT = ("request_demo", "reply", "clarify")
+"""Decisions whose message the very next event (demo_request, reply, clarify) repeats."""
+
+
+class EventLog(RichLog):
+    """The chat log. :attr:`entries` keeps ``(kind, message)`` of every line written."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(wrap=True, markup=False, highlight=False, **kwargs)
+        self.entries: list[tuple[str, str]] = []
+
+    def add(self, kind: str, message: str) -> None:
+        label, style = KIND_STYLE.get(kind, (kind, ""))
+        if kind == "outcome" and "failed" in message:
+            style = "bold red"
+        row = Table.grid(padding=(0, 1), expand=True)
+        row.add_column(width=11, no_wrap=True)
+        row.add_column(ratio=1)
+        row.add_row(Text(label, style=style), Markdown(message) if kind != "you"
+                    else Text(message))
+        self.entries.append((kind, message))
+        self.write(row, expand=True)
+
+    def plain_text(self) -> str:
+        """The rendered lines as plain text (for tests and copy)."""
+        return "\n".join(strip.text for strip in self.lines)
+
+
+class ChatScreen(Screen):
+    """Chat with the assistant."""
+
+    def compose(self) -> ComposeResult:
+        yield Header(show_clock=False)
+        yield EventLog(id="log")
+        with Horizontal(id="progress-row"):
+            yield Static("", id="progress-label")
+            yield ProgressBar(total=100, show_eta=False, id="progress")
+        yield HistoryInput(placeholder="Tell the robot what to do (e.g. put the apple on the "
+                           "plate), or /help", id="command")
+        yield Static("", id="status")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.query_one("#progress-row").display = False
+        self.refresh_status()
+        self.log_widget.add("reply", WELCOME)
+        self.app.tune_inputs(self)
+        self.query_one(HistoryInput).focus()
+
+    @property
+    def log_widget(self) -> EventLog:
+        return self.query_one(EventLog)
+
+    def refresh_status(self) -> None:
+        self.query_one("#status", Static).update(self.app.status_text())
+
+    def clear_log(self) -> None:
+        self.log_widget.clear()
+        self.log_widget.entries.clear()
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        line = event.value
+        box = self.query_one(HistoryInput)
+        box.remember(line)
+        box.value = ""
+        if line.strip():
+            self.log_widget.add("you", line)
+            self.app.submit(line)
+
+    def show_event(self, ev: Event) -> None:
+        """Render one assistant event (execution progress drives the bar instead of the log)."""
+        if ev.kind == "execution":
+            row, bar = self.query_one("#progress-row"), self.query_one(ProgressBar)
+            phase = ev.data.get("phase")
+            if phase == "start":
+                row.display = True
+                self.query_one("#progress-label", Static).update(
+                    f"executing {ev.data.get('skill', '')}")
+            bar.update(progress=100.0 * float(ev.data.get("fraction", 0.0)))
+            if phase == "end":
+                row.display = False
+            if phase == "progress":
+                return
+        if ev.kind == "decision" and ev.data.get("decision") in SAID_BY_NEXT_EVENT:
+            return
+        self.log_widget.add(ev.kind, ev.message)

@@ -1,0 +1,198 @@
+"""The skill library: schema, frames, demonstrations and provenance of each skill; export to
+YAML, delete to the trash, rename, open a skill's plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import ClassVar
+
+from textual import work
+from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Vertical
+from textual.message import Message
+from textual.screen import ModalScreen, Screen
+from textual.widgets import DataTable, Footer, Header, Input, Label, Static
+
+from clasp_tui.adapters import SkillRow, compat_from_skill, skill_rows
+
+__all__ = ["LibraryScreen", "RenameScreen"]
+
+
+class RenameScreen(ModalScreen[str | None]):
+    """Ask for a new name (Enter to confirm, Escape to cancel)."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("escape", "cancel", "Cancel", priority=True)]
+
+    def __init__(self, old: str) -> None:
+        super().__init__()
+        self.old = old
+
+    def compose(self) -> ComposeResult:
+        with Vertical():
+            yield Label(f"Rename {self.old} to:")
+            yield Input(self.old, id="new-name")
+
+    def on_mount(self) -> None:
+        self.app.tune_inputs(self)
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        self.dismiss(event.value.strip() or None)
+
+    def action_cancel(self) -> None:
+        self.dismiss(None)
+
+
+class LibraryScreen(Screen):
+    """List of skills; acts on the highlighted row."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("e", "export", "Export YAML"),
+        Binding("delete", "delete", "Delete"),
+        Binding("n", "rename", "Rename"),
+        Binding("p", "plot", "Plot"),
+        Binding("escape", "app.pop_screen", "Back", priority=True),
+    ]
+
+    def __init__(self, export_dir: str | Path | None = None) -> None:
+        super().__init__()
+        self.export_dir = Path(export_dir) if export_dir is not None else None
+
+    def compose(self) -> ComposeResult:
+        yield Header(show_clock=False)
+        yield DataTable(cursor_type="row", zebra_stripes=True, id="skills")
+        yield Static("", id="detail")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        table = self.query_one(DataTable)
+        for col in ("skill", "schema", "frames", "demos", "provenance"):
+            table.add_column(col, key=col)
+        self.reload()
+        table.focus()
+
+    @property
+    def library(self):
+        return self.app.assistant.library
+
+    def reload(self) -> None:
+        """Refill the table from the library (read in a thread: loading skills takes time)."""
+        self.query_one("#detail", Static).update(f"reading {self.library.root}...")
+        self._read_rows()
+
+    @work(thread=True, exclusive=True, group="library-read", exit_on_error=False)
+    def _read_rows(self) -> None:
+        try:
+            rows = skill_rows(self.library)
+        except Exception as exc:  # an unreadable library is a message, not a crash
+            self.app.call_from_thread(self.notify, f"cannot read the library: {exc}",
+                                      severity="error")
+            return
+        self.post_message(self.Rows(rows))
+
+    class Rows(Message):
+        """Rows read by :meth:`_read_rows`."""
+
+        def __init__(self, rows: list[SkillRow]) -> None:
+            super().__init__()
+            self.rows = rows
+
+    def on_library_screen_rows(self, message: Rows) -> None:
+        table = self.query_one(DataTable)
+        table.clear()
+        for r in message.rows:
+            schema = r.schema if not r.error else f"[broken] {r.error}"
+            table.add_row(r.name, _cut(schema, 38), r.frames, str(r.demos), _cut(r.provenance, 36),
+                          key=r.name)
+        self.query_one("#detail", Static).update(
+            f"{len(message.rows)} skills in {self.library.root}" if message.rows else
+            f"no skills yet in {self.library.root}: type 'teach' in the chat to show one")
+
+    def selected(self) -> str | None:
+        table = self.query_one(DataTable)
+        if table.row_count == 0:
+            return None
+        key = table.coordinate_to_cell_key(table.cursor_coordinate).row_key
+        return str(key.value)
+
+    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
+        if event.row_key is None or event.row_key.value is None:
+            return
+        try:
+            s = self.library.load(str(event.row_key.value))
+        except Exception as exc:
+            self.query_one("#detail", Static).update(f"cannot load: {exc}")
+            return
+        self.query_one("#detail", Static).update(
+            f"{s.name}: {s.explanation}\nexample: {s.schema.example_usage}\n"
+            f"phases: {' > '.join(s.schema.phases())} · frames: {', '.join(s.frame_names)} · "
+            f"duration {s.duration:.1f} s")
+
+    # ------------------------------------------------------------------ actions
+    # Library writes and model loads take seconds on big skills: each runs as a core job.
+    def _job(self, what: str, job, done) -> None:
+        def finish(msg) -> None:
+            if not msg.error:  # a failure was already logged and notified as an error event
+                done(msg.result)
+
+        self.app.run_job(what, lambda stop: job(), finish)
+
+    def action_export(self) -> None:
+        name = self.selected()
+        if name is None:
+            return
+        folder = self.export_dir or (self.library.root / "exports")
+
+        def export():
+            folder.mkdir(parents=True, exist_ok=True)
+            return self.library.export_yaml(name, folder / f"{name}.yaml")
+
+        self._job("export", export, lambda path: self.notify(f"exported {name} to {path}"))
+
+    def action_delete(self) -> None:
+        name = self.selected()
+        if name is None:
+            return
+
+        def deleted(dest) -> None:
+            self.notify(f"moved {name} to the trash ({dest.name})")
+            self.reload()
+
+        self._job("delete", lambda: self.library.delete(name), deleted)
+
+    def action_rename(self) -> None:
+        name = self.selected()
+        if name is None:
+            return
+
+        def renamed(new: str) -> None:
+            self.notify(f"renamed {name} to {new}")
+            self.reload()
+
+        def asked(new: str | None) -> None:
+            def rename() -> str:
+                self.library.rename(name, new)
+                return new
+
+            if new and new != name:
+                self._job("rename", rename, renamed)
+
+        self.app.push_screen(RenameScreen(name), asked)
+
+    def action_plot(self) -> None:
+        name = self.selected()
+        if name is None:
+            return
+        from clasp_tui.screens.compat import CompatScreen
+
+        objects = list(self.app.last_objects)
+        self._job("plot", lambda: compat_from_skill(self.library.load(name), objects),
+                  lambda data: self.app.push_screen(CompatScreen(data)))
+
+    def on_data_table_row_selected(self, event: DataTable.RowSelected) -> None:
+        self.action_plot()
+
+
+def _cut(text: str, n: int) -> str:
+    return text if len(text) <= n else text[: n - 1] + "…"

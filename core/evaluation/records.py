@@ -1,0 +1,92 @@
+"""Trial records and their aggregation: success rates come only from the physics outcomes.
+
+A trial record is a JSON-able dict with at least ``suite``, ``group``, ``index``, ``seed``,
+``config``, ``decision``, ``success`` (bool, from a physics check) and ``reason``.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+__all__ = ["PAPER", "rate", "summarize", "summarize_gap"]
+
+PAPER = {
+    # the paper's real-robot figures: (successes, trials) and the failure causes it names
+    "object": (40, 44, "grasp-size mismatch; crushing the cracker box"),
+    "pose_vision": (23, 29, "pose errors from occlusion with one camera"),
+    "pose_manual": (29, 29, "none"),
+    "composition": (16, 16, "none"),
+    "gap": (19, 20, "one missed capability gap"),
+    "insert": (11, 15, "all four failures at a 180-degree station rotation"),
+}
+"""Paper figures: key -> (successes, trials, the paper's failure causes)."""
+
+
+def rate(successes: int, trials: int) -> float:
+    """Success rate in percent (0 for no trials)."""
+    return 100.0 * successes / trials if trials else 0.0
+
+
+def summarize(records: list[dict], key: str = "group") -> dict[str, dict]:
+    """Successes and trials per value of ``key`` (one entry per group).
+
+    A record counts as a success only if its ``success`` field is ``True`` (the physics check);
+    anything else (False, a missing field, a crashed trial) is a failure.
+
+    Returns
+    -------
+    dict of str to dict
+        ``{group: {"successes", "trials", "rate", "failures": {reason head: count}}}``.
+    """
+    out: dict[str, dict] = {}
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for r in records:
+        groups[str(r.get(key))].append(r)
+    for g, rs in groups.items():
+        ok = sum(r.get("success") is True for r in rs)
+        failures: dict[str, int] = defaultdict(int)
+        for r in rs:
+            if r.get("success") is not True:
+                failures[_reason_head(str(r.get("reason", "unknown")))] += 1
+        out[g] = {"successes": ok, "trials": len(rs), "rate": round(rate(ok, len(rs)), 1),
+                  "failures": dict(failures)}
+    return out
+
+
+def summarize_gap(records: list[dict]) -> dict:
+    """Detection rate and false alarms of the capability-gap suite.
+
+    Records carry ``needs_demo`` (the request needs a skill the library lacks) and ``decision``.
+    A gap request is detected (``success``) when the decision is ``request_demo``; a servable
+    request that gets ``request_demo`` is a false alarm.
+    """
+    gaps = [r for r in records if r["needs_demo"]]
+    served = [r for r in records if not r["needs_demo"]]
+    detected = sum(r["decision"] == "request_demo" for r in gaps)
+    false_alarms = sum(r["decision"] == "request_demo" for r in served)
+    correct_served = sum(r.get("success") is True for r in served)
+    return {"successes": detected, "trials": len(gaps), "rate": round(rate(detected, len(gaps)), 1),
+            "false_alarms": false_alarms, "served_requests": len(served),
+            "served_correctly": correct_served}
+
+
+def _reason_head(reason: str) -> str:
+    """A short failure class: the text before the first number or colon detail."""
+    head = reason.split(":")[0] if reason.startswith(("execution stopped", "not detected",
+                                                      "error")) else reason
+    if head.startswith("execution stopped"):
+        detail = reason.split(": ", 2)
+        head = "safety stop: " + (detail[2].split(" between")[0].split(" exceeds")[0]
+                                  if len(detail) > 2 else "")
+        for word in ("contact force", "joint", "tracking error"):
+            if word in reason:
+                head = f"safety stop ({word})"
+    elif "particles" in reason:
+        head = "pour missed the target"
+    elif " on " in reason and "offset" in reason:
+        head = "not placed on the target"
+    elif "axis offset" in reason:
+        head = "ring not seated on the shaft"
+    elif "finger" in reason:
+        head = "not grasped and lifted"
+    return head

@@ -1,0 +1,412 @@
+"""Scripted kinesthetic demonstrations: a simulated person drags the arm through a task.
+
+The person's :class:`~core.robot.teach.Hand` pulls the gravity-compensated arm along minimum-jerk
+segments between object-relative waypoints, as a person would: durations vary by about +-20 %, the
+path between objects bows sideways by a few centimetres, and near objects the person slows down and
+corrects until the tool is within 1.5 mm of where it should be (closing the loop by eye). The
+:class:`~core.robot.teach.Recorder` samples the TCP at 100 Hz.
+
+Grasps: objects are taken from the top across their narrow side (x axis), the TCP pointing down;
+a pour source is taken from the side (approach along its long y axis, fingers across x) so that the
+pour is a roll of the wrist about the approach axis.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from core.robot.arm import GRIPPER_MAX, rot_to_quat
+from core.robot.control import rotvec
+from core.robot.execute import min_jerk
+from core.robot.objects import model_for
+from core.robot.recording import Recording
+from core.robot.scenes import make_scene
+from core.robot.teach import Hand, Recorder
+from core.robot.world import DT, World
+
+__all__ = ["TASKS", "demonstration_set", "grasp_pose", "scripted_demo", "side_grasp_pose",
+           "top_down"]
+
+TASKS = {
+    "pick_and_place": ("pick_place", ("pick", "place")),
+    "pick_and_pour": ("pick_pour", ("source", "target")),
+    "insert": ("insert", ("ring", "station")),
+    "pick": ("pick", ("pick",)),
+}
+"""Task name -> (scene maker name, object roles)."""
+
+PALM_CLEARANCE = 0.038
+"""Distance from the TCP up to the underside of the hand (m), with a small margin."""
+LIFT = 0.15
+SIDE_HEIGHT = 0.004
+"""A pour source is taken from the side, the TCP this far above its centre (m)."""
+POUR_APPROACH = np.pi / 4
+"""Preferred world direction (rad) of the side-grasp approach: comfortable for the Panda's wrist."""
+POUR_TILT = 120.0
+POUR_LEAD = -0.03
+"""Offset (m) of the pour lip from the target centre along the mouth's facing direction: the lip
+is held short of the centre, towards the side the can body is on, so the stream lands mid-box."""
+ELBOW = 8.0
+"""Null-space posture stiffness (Nm/rad) of the demonstrator's second hand on the elbow."""
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def top_down(yaw: float) -> np.ndarray:
+    """TCP rotation (3, 3) pointing down, fingers closing along ``Rz(yaw) (0, -1, 0)``."""
+    return _rz(yaw) @ np.diag([1.0, -1.0, -1.0])
+
+
+def _yaw_of(quaternion) -> float:
+    x, y, z, w = quaternion
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def _wrap_half(a: float) -> float:
+    """Wrap a grasp yaw into [-pi/4, 3 pi/4) (a two-finger grasp is symmetric under pi).
+
+    The TCP points down, so joint 7 turns opposite to the yaw: ``q7 ~ pi/4 - yaw``; this window
+    keeps joint 7 within about +-pi/2 of zero, far from its +-2.9 rad limits.
+    """
+    return (a + np.pi / 4) % np.pi - np.pi / 4
+
+
+def grasp_pose(label: str, position, quaternion,
+               depth: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Top grasp of an upright object: TCP position (3,) and rotation (3, 3).
+
+    The fingers close across the object's x axis (its narrow side); the TCP sits ``depth`` (default
+    25 mm) below the top of tall objects (so the palm clears the top) and just above the centre of
+    low ones.
+    """
+    m = model_for(label)
+    h = m.size[2]
+    c = np.asarray(position, dtype=float)
+    if m.shape == "sphere":
+        dz, yaw = 0.006, 0.0  # the palm just clears the top, the fingers reach the equator
+    elif m.shape == "ring":
+        dz, yaw = 0.004, 0.0
+    else:
+        dz = max(h / 2 - (0.025 if depth is None else depth), -h / 2 + 0.012)
+        yaw = _wrap_half(_yaw_of(quaternion) + np.pi / 2)
+    return c + np.array([0.0, 0.0, dz]), top_down(yaw)
+
+
+def side_grasp_pose(label: str, position, quaternion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Side grasp of an upright box-like container: TCP position (3,), rotation (3, 3), approach (3,).
+
+    The approach ``a`` is the object's y axis (sign pointing away from the robot), the fingers close
+    across its x axis and the hand's x axis points up.
+    """
+    c = np.asarray(position, dtype=float)
+    yaw = _yaw_of(quaternion)
+    a = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    if a @ np.array([c[0], c[1], 0.0]) < 0:
+        a = -a
+    return c + np.array([0.0, 0.0, 0.014]) - 0.008 * a, _side(a), a
+
+
+def _side(a: np.ndarray) -> np.ndarray:
+    """TCP rotation (3, 3) of a side grasp: approach ``a`` (horizontal), hand x axis down."""
+    x = np.array([0.0, 0.0, -1.0])
+    return np.column_stack([x, np.cross(a, x), a])
+
+
+class _Person:
+    """Drives the hand along segments and records; the verbs of a demonstration."""
+
+    def __init__(self, world: World, rng: np.random.Generator, tempo: float = 1.0) -> None:
+        self.world = world
+        self.rng = rng
+        self.hand = Hand(world, elbow=ELBOW)
+        self.hand.attach()
+        self.recorder = Recorder(world)
+        self.tempo = tempo
+        pos, quat = world.arm.tcp_pose()
+        self.pos = pos
+        self.rot = self.hand.target_rotation.copy()
+
+    def t(self, seconds: float) -> float:
+        return seconds * self.tempo * self.rng.uniform(0.85, 1.2)
+
+    def pause(self, seconds: float) -> None:
+        self.hand.target_twist = np.zeros(6)
+        self.world.step(int(self.t(seconds) / DT))
+
+    def path(self, f: Callable[[float], tuple[np.ndarray, np.ndarray]], duration: float) -> None:
+        """Follow ``f(b) -> (position, rotation)`` for a min-jerk phase ``b`` in [0, 1]."""
+        n = max(2, int(duration / DT))
+        every = 5
+        prev = f(0.0)
+        for k in range(0, n, every):
+            b, _ = min_jerk(np.array((k + every) / n))
+            pos, R = f(float(b))
+            v = (pos - prev[0]) / (every * DT)
+            w = rotvec(R @ prev[1].T) / (every * DT)
+            self.hand.target_position, self.hand.target_rotation = pos, R
+            self.hand.target_twist = np.concatenate([v, w])
+            self.world.step(every)
+            prev = (pos, R)
+        self.pos, self.rot = prev
+        self.hand.target_twist = np.zeros(6)
+
+    def go(self, pos, R, speed: float = 0.25, via: float = 0.0, precise: bool = False,
+           tol: float = 0.0015) -> None:
+        """Move to ``(pos, R)`` at about ``speed`` m/s; ``via`` bows the path sideways (m)."""
+        p0, R0 = self.pos.copy(), self.rot.copy()
+        pos = np.asarray(pos, dtype=float)
+        d = pos - p0
+        ang = float(np.linalg.norm(rotvec(R @ R0.T)))
+        duration = self.t(max(0.6, 1.875 * np.linalg.norm(d) / speed, 1.875 * ang / 1.2))
+        side = np.cross(d, [0.0, 0.0, 1.0])
+        ns = np.linalg.norm(side)
+        bow = side / ns * via * self.rng.uniform(-1, 1) if ns > 1e-6 and via else np.zeros(3)
+        lift = np.array([0, 0, via * self.rng.uniform(0, 1)]) if via else np.zeros(3)
+        rv = rotvec(R @ R0.T)
+
+        def f(b: float):
+            return (p0 + b * d + np.sin(np.pi * b) * (bow + lift),
+                    _exp(b * rv) @ R0)
+
+        self.path(f, duration)
+        if precise:
+            self.correct(pos, R, tol)
+
+    def correct(self, pos, R, tol: float, timeout: float = 2.5) -> None:
+        """Close the loop by eye: nudge the hand until the TCP is within ``tol`` of ``pos``."""
+        bias = np.zeros(3)
+        for _ in range(int(timeout / 0.02)):
+            self.world.step(20)
+            kin = self.world.arm.kinematics()
+            e = pos - kin.position
+            if np.linalg.norm(e) < tol and np.linalg.norm(kin.velocity[:3]) < 0.005:
+                break
+            bias += 0.3 * e
+            self.hand.target_position = pos + bias
+        self.hand.target_rotation = R
+        self.pos, self.rot = self.hand.target_position.copy(), R
+
+    def grip(self, open_: bool, wait: float = 0.5) -> None:
+        self.hand.gripper(open_)
+        self.pause(wait)
+
+    def finish(self, path, meta: dict) -> Recording:
+        rec = self.recorder.stop(path, **meta)
+        self.hand.detach()
+        return rec
+
+
+def _exp(v: np.ndarray) -> np.ndarray:
+    a = float(np.linalg.norm(v))
+    if a < 1e-12:
+        return np.eye(3)
+    k = v / a
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+
+
+def _top(world: World, label: str) -> float:
+    pos, _ = world.object_pose(label)
+    return float(pos[2] + model_for(label).size[2] / 2)
+
+
+def _pick_top(person: _Person, world: World, label: str, depth: float | None = None) -> float:
+    """Approach, descend, close and lift; returns the TCP height above the object centre."""
+    pos, quat = world.object_pose(label)
+    g, R = grasp_pose(label, pos, quat, depth)
+    person.go(g + [0, 0, 0.12], R, via=0.04)
+    person.go(g + [0, 0, 0.04], R, speed=0.12, precise=True, tol=0.002)
+    person.go(g, R, speed=0.05, precise=True)
+    person.grip(False, 0.6)
+    person.go(g + [0, 0, LIFT], R, speed=0.15)
+    return float(g[2] - pos[2])
+
+
+def _held_offset(world: World, label: str) -> np.ndarray:
+    """Where the held object's centre is relative to the TCP, in world axes (3,): what a person
+    sees and corrects for when aligning it."""
+    tcp, _ = world.arm.tcp_pose()
+    return world.object_pose(label)[0] - tcp
+
+
+def _pick_and_place(person: _Person, world: World, pick: str, place: str) -> None:
+    _pick_top(person, world, pick)
+    R = person.rot
+    off = _held_offset(world, pick)
+    target, _ = world.object_pose(place)
+    h = model_for(pick).size[2]
+    bottom = np.array([target[0], target[1], _top(world, place) + 0.008])
+    release = bottom + [0, 0, h / 2] - off
+    person.go(release + [0, 0, 0.10], R, via=0.05)
+    person.go(release, R, speed=0.08, precise=True, tol=0.003)
+    person.grip(True, 0.5)
+    person.go(release + [0, 0, 0.12], R, speed=0.15)
+
+
+def _ry(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _approach_axis(quaternion) -> np.ndarray:
+    """The object's y axis (3,), signed to lie within 90 degrees of :data:`POUR_APPROACH`."""
+    yaw = _yaw_of(quaternion)
+    a = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    return a if a @ [np.cos(POUR_APPROACH), np.sin(POUR_APPROACH), 0.0] >= 0 else -a
+
+
+def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> None:
+    """Side grasp of the source, then a roll of the wrist about the approach axis (aligned with
+    the target's long axis), the mouth's lip held over the target opening."""
+    m = model_for(source)
+    pos, quat = world.object_pose(source)
+    a = _approach_axis(quat)
+    g = pos + [0.0, 0.0, SIDE_HEIGHT] - 0.008 * a
+    R = _side(a)
+    person.go(g - 0.10 * a + [0, 0, 0.05], R, via=0.04)
+    person.go(g - 0.10 * a, R, speed=0.1, precise=True, tol=0.002)
+    person.go(g, R, speed=0.05, precise=True)
+    person.grip(False, 0.6)
+    person.go(g + [0, 0, 0.05], R, speed=0.1)
+    tpos, tquat = world.object_pose(target)
+    a2 = _approach_axis(tquat)
+    R2 = _side(a2)
+    tilt = -np.deg2rad(POUR_TILT)
+    # the can in the TCP frame: centre (-SIDE_HEIGHT along x = down... ) -> mouth rim points
+    centre = R.T @ (pos - g)
+    up = R.T @ np.array([0.0, 0.0, 1.0])
+    half_x = m.size[0] / 2
+    rims = [centre + up * m.size[2] / 2 + s * half_x * np.array([0.0, 1.0, 0.0])
+            for s in (1.0, -1.0)]
+    full = R2 @ _rz(tilt)
+    lip_local = min(rims, key=lambda r: (full @ r)[2])
+    up_w = full @ up
+    mouth_dir = np.array([up_w[0], up_w[1], 0.0]) / max(np.hypot(up_w[0], up_w[1]), 1e-9)
+    lip = np.array([tpos[0], tpos[1], _top(world, target) + 0.045]) + POUR_LEAD * mouth_dir
+
+    def tilted(b: float) -> tuple[np.ndarray, np.ndarray]:
+        """Roll ``b * tilt`` with the lip descending onto its pour point as the can turns."""
+        Rt = R2 @ _rz(b * tilt)
+        return lip + [0, 0, (1 - b) * (m.size[2] + 0.03)] - Rt @ lip_local, Rt
+
+    start, _ = tilted(0.0)
+    person.go(start + [0, 0, 0.03], R2, via=0.05)
+    person.go(start, R2, speed=0.08, precise=True, tol=0.003)
+    person.path(tilted, person.t(3.0))
+    end, Rt = tilted(1.0)
+    person.correct(end, Rt, 0.004, timeout=1.5)
+    person.pause(1.0)
+    person.path(lambda b: tilted(1.0 - b), person.t(2.0))
+    person.go(person.pos + [0, 0, 0.06] - 0.06 * mouth_dir, R2, speed=0.15)
+
+
+def _insert(person: _Person, world: World, ring: str, station: str) -> None:
+    _pick_top(person, world, ring)
+    R = person.rot
+    off = _held_offset(world, ring)
+    off[2] = 0.0
+    spos, _ = world.object_pose(station)
+    top = _top(world, station)
+    above = np.array([spos[0], spos[1], top + 0.035 + model_for(ring).size[2] / 2 + 0.004]) - off
+    person.go(above + [0, 0, 0.05], R, via=0.05)
+    person.go(above, R, speed=0.08, precise=True, tol=0.001)
+    release = np.array([spos[0], spos[1], top - PALM_CLEARANCE + 0.006]) - off
+    person.go(release, R, speed=0.04, precise=True, tol=0.0015)
+    person.grip(True, 0.8)
+    person.go(release + [0, 0, 0.12], R, speed=0.12)
+
+
+_SCRIPTS = {"pick_and_place": _pick_and_place, "pick_and_pour": _pick_and_pour,
+            "insert": _insert, "pick": lambda person, world, pick: None}
+
+
+def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
+                  save_to: str | os.PathLike | None = None, **objects: str) -> Recording:
+    """Perform one demonstration of ``task`` in ``world`` (whose scene holds the objects).
+
+    Parameters
+    ----------
+    world : World
+        A world with the task's objects loaded and the arm at rest.
+    task : str
+        ``pick_and_place`` (pick=, place=), ``pick_and_pour`` (source=, target=),
+        ``insert`` (ring=, station=) or ``pick`` (pick=).
+    rng : numpy.random.Generator
+        Source of the timing and path variation.
+    save_to : path, optional
+        Where the recording is written (``.npz``) before it is returned.
+    **objects : str
+        The object of each role; defaults as in :func:`core.robot.scenes.make_scene`.
+
+    Returns
+    -------
+    Recording
+        100 Hz TCP pose and gripper command, with the objects at the start and at the end.
+    """
+    if task not in TASKS:
+        raise KeyError(f"unknown task {task!r}; known: {', '.join(TASKS)}")
+    scene_name, roles = TASKS[task]
+    defaults = {r: make_scene(scene_name).objects[i].label for i, r in enumerate(roles)}
+    unknown = set(objects) - set(roles)
+    if unknown:
+        raise TypeError(f"task {task!r} takes roles {roles}, not {sorted(unknown)}")
+    binding = {**defaults, **objects}
+    person = _Person(world, rng)
+    world.arm.set_gripper(GRIPPER_MAX)
+    person.recorder.start()
+    person.pause(0.4)
+    if task == "pick":
+        _pick_top(person, world, binding["pick"])
+        person.pause(0.5)
+    else:
+        _SCRIPTS[task](person, world, **binding)
+    person.pause(0.3)
+    meta = {"task": task, "demonstrator": f"scripted:{task}", "roles": binding}
+    return person.finish(save_to, meta)
+
+
+def demonstration_set(task: str, n: int = 4, seed: int = 0,
+                      directory: str | os.PathLike | None = None,
+                      **objects: str) -> list[Recording]:
+    """``n`` demonstrations of ``task``, each in a fresh world with newly randomised object poses.
+
+    Parameters
+    ----------
+    task : str
+        See :func:`scripted_demo`.
+    n : int
+        Number of demonstrations.
+    seed : int
+        Demo ``i`` uses scene seed ``seed + i`` and a motion rng seeded the same way.
+    directory : path, optional
+        Each recording is saved there as ``<task>_<i>.npz`` before the next one starts.
+    **objects : str
+        Role -> object label.
+
+    Returns
+    -------
+    list of Recording
+    """
+    scene_name, _roles = TASKS[task]
+    out = []
+    for i in range(n):
+        spec = make_scene(scene_name, seed=seed + i, **objects)
+        with World(seed=seed + i) as world:
+            world.load_scene(spec)
+            path = None if directory is None else Path(directory) / f"{task}_{i}.npz"
+            rec = scripted_demo(world, task, rng=np.random.default_rng(10_000 + seed + i),
+                                save_to=path, **objects)
+        out.append(rec)
+    return out
+
+
+def quaternion_of(R: np.ndarray) -> np.ndarray:
+    """Quaternion ``[x, y, z, w]`` (4,) of a rotation matrix (3, 3)."""
+    return rot_to_quat(R)

@@ -1,0 +1,325 @@
+"""Execute a Cartesian trajectory with the impedance controller, with safety monitoring.
+
+The trajectory samples (any rate, typically 100 Hz) are interpolated to the 1 kHz control rate:
+position linearly, orientation by slerp, with the target velocity (finite differences of the dense
+reference) fed forward. The arm first moves from its current pose to the first sample along a
+minimum-jerk path. Execution stops safely (the arm holds where it is) when a contact force, a joint
+velocity or the tracking error exceeds its limit, or when ``should_stop()`` returns True; the
+result says why, with numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+from scipy.spatial.transform import Rotation, Slerp
+
+from core.robot.control import CartesianImpedance, rotvec
+from core.robot.world import DT, World
+
+__all__ = ["FORCE_LIMIT", "WORKSPACE", "ExecutionResult", "contact_forces",
+           "execute_trajectory", "min_jerk", "waypoint_trajectory", "workspace_violation"]
+
+WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0.86}
+"""TCP workspace limits: a box in the world frame (m) and a reach from the shoulder (0, 0, 0.333)."""
+FORCE_LIMIT = 70.0
+"""Largest allowed contact normal force (N) between a robot link and one other body."""
+FINGER_FORCE_LIMIT = 200.0
+"""Same for the fingers (they squeeze objects with 30 N each plus the 20 N finger coupling)."""
+TRACKING_LIMIT = 0.10
+"""Largest allowed TCP position error (m) before the execution stops."""
+_MONITOR_EVERY = 10
+
+
+@dataclass
+class ExecutionResult:
+    """Outcome of :func:`execute_trajectory`.
+
+    Attributes
+    ----------
+    ok : bool
+        The trajectory ran to its end without a safety stop or cancellation.
+    reason : str
+        ``"completed"`` or why it stopped, with numbers.
+    tracking_error_max : float
+        Largest TCP position error against the reference during the trajectory (m).
+    tracking_error_final : float
+        Position error against the last sample after settling (m).
+    orientation_error_max : float
+        Largest orientation error (rad).
+    duration : float
+        Simulated seconds spent (approach, trajectory and settling).
+    wall_time : float
+        Wall-clock seconds.
+    max_contact_force : float
+        Largest robot contact force seen (N).
+    cancelled : bool
+        ``should_stop()`` ended the execution.
+    """
+
+    ok: bool
+    reason: str
+    tracking_error_max: float = 0.0
+    tracking_error_final: float = 0.0
+    orientation_error_max: float = 0.0
+    duration: float = 0.0
+    wall_time: float = 0.0
+    max_contact_force: float = 0.0
+    cancelled: bool = False
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.duration / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-jerk blend ``b(s)`` and ``db/ds`` for ``s`` in [0, 1], shapes like ``s``."""
+    s = np.clip(s, 0.0, 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
+
+
+def workspace_violation(position: np.ndarray) -> str | None:
+    """A reason string if any position (T, 3) leaves :data:`WORKSPACE`, else None."""
+    pos = np.asarray(position, dtype=float).reshape(-1, 3)
+    for k, axis in enumerate("xyz"):
+        lo, hi = WORKSPACE[axis]
+        bad = np.flatnonzero((pos[:, k] < lo) | (pos[:, k] > hi))
+        if bad.size:
+            i = int(bad[0])
+            return (f"sample {i} leaves the workspace: {axis} = {pos[i, k]:.3f} m outside "
+                    f"[{lo:.2f}, {hi:.2f}]")
+    reach = np.linalg.norm(pos - np.array([0.0, 0.0, 0.333]), axis=1)
+    if reach.max() > WORKSPACE["reach"]:
+        i = int(np.argmax(reach))
+        return f"sample {i} is out of reach: {reach[i]:.3f} m from the shoulder > {WORKSPACE['reach']}"
+    return None
+
+
+def contact_forces(world: World) -> list[tuple[float, str, str]]:
+    """Summed normal force per (robot link, other body) pair: ``[(force, link, other), ...]``."""
+    arm = world.arm
+    sums: dict[tuple[int, int], float] = {}
+    for c in p.getContactPoints(bodyA=arm.body, physicsClientId=world.client):
+        key = (c[3], c[2])
+        sums[key] = sums.get(key, 0.0) + c[9]
+    names = {v: k for k, v in world.bodies.items()}
+    names[world.table] = "table"
+    out = []
+    for (link, other), f in sums.items():
+        out.append((f, arm.link_names[link], names.get(other, f"body {other}")))
+    return sorted(out, reverse=True)
+
+
+def _continuous(quaternion: np.ndarray) -> np.ndarray:
+    q = np.array(quaternion, dtype=float)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    for i in range(1, len(q)):
+        if np.dot(q[i], q[i - 1]) < 0:
+            q[i] = -q[i]
+    return q
+
+
+def _dense_reference(world: World, time: np.ndarray, position: np.ndarray,
+                     quaternion: np.ndarray, gripper: np.ndarray, approach_speed: float):
+    """1 kHz reference: approach from the current pose, then the trajectory (interpolated)."""
+    t = np.asarray(time, dtype=float) - float(time[0])
+    kin = world.arm.kinematics()
+    r0 = Rotation.from_matrix(kin.rotation)
+    rots = Rotation.from_quat(quaternion)
+    dist = float(np.linalg.norm(position[0] - kin.position))
+    ang = float(np.linalg.norm((rots[0] * r0.inv()).as_rotvec()))
+    t_app = max(0.3, 1.875 * dist / approach_speed, 1.875 * ang / 1.0) if dist + ang > 1e-4 else 0.0
+    n_app = int(round(t_app / DT))
+    n_traj = int(round(t[-1] / DT)) + 1
+    s = np.arange(n_app) / max(n_app, 1)
+    b, _ = min_jerk(s)
+    app_pos = kin.position + b[:, None] * (position[0] - kin.position)
+    app_rot = Slerp([0.0, 1.0], Rotation.concatenate([r0, rots[0]]))(b) if n_app else None
+    tt = np.arange(n_traj) * DT
+    traj_pos = np.stack([np.interp(tt, t, position[:, k]) for k in range(3)], axis=1)
+    traj_rot = Slerp(t, rots)(np.clip(tt, 0.0, t[-1]))
+    traj_grip = np.interp(tt, t, gripper)
+    if n_app:
+        pos = np.vstack([app_pos, traj_pos])
+        rot = Rotation.concatenate([app_rot, traj_rot])
+        grip = np.concatenate([np.full(n_app, world.arm.gripper_command), traj_grip])
+    else:
+        pos, rot, grip = traj_pos, traj_rot, traj_grip
+    vel = np.gradient(pos, DT, axis=0)
+    omega = np.zeros_like(pos)
+    omega[:-1] = (rot[1:] * rot[:-1].inv()).as_rotvec() / DT
+    return pos, rot.as_matrix(), vel, omega, grip, n_app
+
+
+def execute_trajectory(world: World, time, position, quaternion, gripper, *, settle: float = 0.5,
+                       progress: Callable[[float], None] | None = None,
+                       should_stop: Callable[[], bool] | None = None,
+                       approach_speed: float = 0.25,
+                       controller: CartesianImpedance | None = None) -> ExecutionResult:
+    """Follow a TCP trajectory with Cartesian impedance control.
+
+    Parameters
+    ----------
+    world : World
+        The simulation; its controller is replaced by the impedance controller (which stays
+        active, holding the last pose, afterwards).
+    time : array_like, shape (T,)
+        Sample times (s), increasing.
+    position : array_like, shape (T, 3)
+        TCP positions (m).
+    quaternion : array_like, shape (T, 4)
+        TCP orientations ``[x, y, z, w]``.
+    gripper : array_like, shape (T,)
+        Gripper command (m): below 0.04 closes with the force limit, otherwise opens to the width.
+    settle : float
+        Seconds to hold the last sample at the end.
+    progress : callable, optional
+        ``progress(fraction)``, called about 10 times per wall-clock second.
+    should_stop : callable, optional
+        Polled every 10 ms of simulated time; True cancels (the arm holds still).
+    approach_speed : float
+        Mean speed (m/s) of the minimum-jerk move to the first sample.
+    controller : CartesianImpedance, optional
+        Gains to use; default Kp 750 N/m, 250 Nm/rad.
+
+    Returns
+    -------
+    ExecutionResult
+    """
+    wall0 = _time.perf_counter()
+    sim0 = world.time
+    time = np.asarray(time, dtype=float).reshape(-1)
+    T = time.shape[0]
+    position = np.asarray(position, dtype=float).reshape(T, 3)
+    quaternion = _continuous(np.asarray(quaternion, dtype=float).reshape(T, 4))
+    gripper = np.asarray(gripper, dtype=float).reshape(T)
+    if T < 2 or np.any(np.diff(time) <= 0) or not np.all(np.isfinite(position)):
+        return ExecutionResult(False, "invalid trajectory: need >= 2 finite samples, increasing time")
+    bad = workspace_violation(position)
+    if bad:
+        return ExecutionResult(False, f"refused: {bad}")
+    imp = controller or CartesianImpedance()
+    imp.hold_current(world)
+    world.controller = imp
+    pos, rot, vel, omega, grip, n_app = _dense_reference(world, time, position, quaternion,
+                                                         gripper, approach_speed)
+    arm = world.arm
+    n = len(pos)
+    twist = np.hstack([vel, omega])
+    err_max = ang_max = f_max = 0.0
+    last_grip = None
+    last_report = _time.perf_counter()
+    reason = "completed"
+    ok = True
+    cancelled = False
+    for k in range(n):
+        imp.target_position = pos[k]
+        imp.target_rotation = rot[k]
+        imp.target_twist = twist[k]
+        g = grip[k]
+        if last_grip is None or (g < 0.04) != (last_grip < 0.04) or abs(g - last_grip) > 1e-3:
+            arm.set_gripper(g)
+            last_grip = g
+        world.step(1)
+        ex, ey, ez, ea, eb, ec = imp.error
+        e = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if k >= n_app:
+            err_max = max(err_max, e)
+            ang_max = max(ang_max, math.sqrt(ea * ea + eb * eb + ec * ec))
+        if k % _MONITOR_EVERY:
+            continue
+        forces = contact_forces(world)
+        fault = _check_safety(world, e, forces)
+        if forces:
+            f_max = max(f_max, forces[0][0])
+        if fault:
+            reason, ok = f"safety stop at t = {k * DT:.2f} s: {fault}", False
+            break
+        if should_stop is not None and should_stop():
+            reason, ok, cancelled = f"cancelled at t = {k * DT:.2f} s", False, True
+            break
+        if progress is not None and _time.perf_counter() - last_report >= 0.1:
+            progress(k / n)
+            last_report = _time.perf_counter()
+    if not ok:
+        imp.hold_current(world)
+        world.step(int(0.2 / DT))
+        final = float(np.linalg.norm(world.arm.tcp_pose()[0] - pos[min(k, n - 1)]))
+    else:
+        world.step(int(settle / DT))
+        final = float(np.linalg.norm(world.arm.tcp_pose()[0] - position[-1]))
+        if progress is not None:
+            progress(1.0)
+    return ExecutionResult(ok, reason, err_max, final, ang_max, world.time - sim0,
+                           _time.perf_counter() - wall0, f_max, cancelled)
+
+
+def _check_safety(world: World, tracking_error: float,
+                  forces: list[tuple[float, str, str]]) -> str | None:
+    arm = world.arm
+    for f, link, other in forces:
+        limit = FINGER_FORCE_LIMIT if "finger" in link else FORCE_LIMIT
+        if f > limit:
+            return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"
+    dq = np.abs(arm.dq[:7])
+    over = np.flatnonzero(dq > arm.velocity_limit)
+    if over.size:
+        j = int(over[0])
+        return (f"joint {j + 1} velocity {dq[j]:.2f} rad/s exceeds its limit "
+                f"{arm.velocity_limit[j]:.2f} rad/s")
+    if tracking_error > TRACKING_LIMIT:
+        return f"tracking error {tracking_error * 1000:.0f} mm exceeds {TRACKING_LIMIT * 1000:.0f} mm"
+    return None
+
+
+def orientation_error(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle (rad) between two rotation matrices (3, 3)."""
+    return float(np.linalg.norm(rotvec(R_a @ R_b.T)))
+
+
+def waypoint_trajectory(start_position, start_quaternion, waypoints, rate: float = 100.0,
+                        start_gripper: float = 0.08):
+    """Sampled minimum-jerk trajectory through TCP waypoints (for scripted motions and tests).
+
+    Parameters
+    ----------
+    start_position, start_quaternion : array_like, shapes (3,), (4,)
+        Where the trajectory begins.
+    waypoints : list of tuple
+        ``(position (3,), quaternion (4,), gripper, duration)``: each segment moves to the pose in
+        ``duration`` seconds along a minimum-jerk profile (slerp for orientation) and commands
+        ``gripper`` from its start (a segment to the same pose is a pause).
+    rate : float
+        Samples per second.
+    start_gripper : float
+        Gripper command before the first waypoint.
+
+    Returns
+    -------
+    time : ndarray, shape (T,)
+    position : ndarray, shape (T, 3)
+    quaternion : ndarray, shape (T, 4)
+    gripper : ndarray, shape (T,)
+    """
+    ts, gs = [0.0], [start_gripper]
+    ps = [np.asarray(start_position, dtype=float)]
+    qs = [np.asarray(start_quaternion, dtype=float)]
+    t0 = 0.0
+    for pos, quat, grip, duration in waypoints:
+        n = max(1, int(round(duration * rate)))
+        s = np.arange(1, n + 1) / n
+        b, _ = min_jerk(s)
+        r = Slerp([0.0, 1.0], Rotation.from_quat([qs[-1], quat]))(b).as_quat()
+        p0 = ps[-1]
+        for k in range(n):
+            ts.append(t0 + s[k] * duration)
+            ps.append(p0 + b[k] * (np.asarray(pos, float) - p0))
+            qs.append(r[k])
+            gs.append(float(grip))
+        t0 += duration
+    return np.array(ts), np.array(ps), _continuous(np.array(qs)), np.array(gs)

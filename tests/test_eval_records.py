@@ -1,0 +1,46 @@
+"""Aggregation of evaluation records: rates come from the physics outcome field only."""
+
+from core.evaluation.records import PAPER, rate, summarize, summarize_gap
+
+
+def _rec(group, success, reason="ok"):
+    return {"suite": "object", "group": group, "index": 0, "success": success, "reason": reason}
+
+
+def test_only_true_physics_outcomes_count_as_successes():
+    recs = [_rec("a", True), _rec("a", False, "apple: bottom 0.0 mm above the table, touching "
+                                             "0 finger(s)"),
+            _rec("a", None, "error: RuntimeError: boom"), {"suite": "object", "group": "a"},
+            _rec("b", "yes")]  # a truthy non-bool is not a physics success
+    s = summarize(recs)
+    assert s["a"]["successes"] == 1 and s["a"]["trials"] == 4
+    assert s["a"]["rate"] == 25.0
+    assert s["b"]["successes"] == 0 and s["b"]["trials"] == 1
+    assert s["a"]["failures"]["not grasped and lifted"] == 1
+    assert s["a"]["failures"]["error"] == 1
+
+
+def test_failure_classes_name_the_safety_stop():
+    reason = ("execution stopped: safety stop at t = 4.77 s: contact force 79.8 N between "
+              "panda_hand and cracker_box exceeds 70 N")
+    s = summarize([_rec("x", False, reason), _rec("x", False, "3 of 12 particles (25%) inside "
+                                                              "master_chef_can; need 80%")])
+    assert s["x"]["failures"] == {"safety stop (contact force)": 1, "pour missed the target": 1}
+
+
+def test_gap_detection_and_false_alarms():
+    recs = ([{"needs_demo": True, "decision": "request_demo", "success": True}] * 19
+            + [{"needs_demo": True, "decision": "match", "success": False}]
+            + [{"needs_demo": False, "decision": "match", "success": True}] * 18
+            + [{"needs_demo": False, "decision": "request_demo", "success": False},
+               {"needs_demo": False, "decision": "compose", "success": True}])
+    g = summarize_gap(recs)
+    assert (g["successes"], g["trials"], g["rate"]) == (19, 20, 95.0)
+    assert (g["false_alarms"], g["served_requests"], g["served_correctly"]) == (1, 20, 19)
+
+
+def test_paper_figures_match_the_paper():
+    assert round(rate(*PAPER["object"][:2]), 1) == 90.9
+    assert round(rate(*PAPER["pose_vision"][:2]), 1) == 79.3
+    assert round(rate(*PAPER["insert"][:2]), 1) == 73.3
+    assert rate(0, 0) == 0.0

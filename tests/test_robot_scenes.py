@@ -1,0 +1,90 @@
+"""Workcell scenes as data and the bodies built from them."""
+
+import numpy as np
+import pytest
+
+from core.robot.control import quat_to_rot
+from core.robot.objects import model_for
+from core.robot.scenes import SCENES, make_scene, scene_from_objects
+from core.robot.world import World
+
+
+def _footprints_clear(spec):
+    objs = spec.objects
+    for i, a in enumerate(objs):
+        for b in objs[i + 1:]:
+            ra = 0.5 * np.hypot(*model_for(a.label).size[:2])
+            rb = 0.5 * np.hypot(*model_for(b.label).size[:2])
+            if np.linalg.norm(a.position[:2] - b.position[:2]) < ra + rb:
+                return False
+    return True
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_scenes_nominal_and_seeded_are_valid(name):
+    nominal = make_scene(name)
+    assert nominal.seed is None and _footprints_clear(nominal)
+    layouts = [make_scene(name, seed=s) for s in range(8)]
+    for spec in layouts:
+        assert _footprints_clear(spec)
+        for o in spec.objects:
+            assert 0.30 <= o.position[0] <= 0.70 and abs(o.position[1]) <= 0.33
+            assert o.position[2] == pytest.approx(model_for(o.label).size[2] / 2)
+    assert make_scene(name, seed=3).objects[0].position.tolist() == \
+        layouts[3].objects[0].position.tolist()  # deterministic for a seed
+    xs = [s.objects[0].position[0] for s in layouts]
+    assert np.std(xs) > 0.01  # and actually random
+
+
+def test_task_scene_roles_and_particles():
+    spec = make_scene("pick_place", seed=1, pick="potted_meat_can", place="plate")
+    assert spec.labels() == ["potted_meat_can", "plate"]
+    pour = make_scene("pick_pour")
+    assert pour.get("potted_meat_can").particles == 10 and pour.get("cracker_box").particles == 0
+    with pytest.raises(TypeError):
+        make_scene("pick_place", bogus="apple")
+    with pytest.raises(KeyError):
+        make_scene("no_such_scene")
+
+
+def test_scene_from_objects_round_trip():
+    spec = make_scene("tabletop", seed=2)
+    with World() as world:
+        world.load_scene(spec)
+        truth = world.objects_truth()
+        again = scene_from_objects(truth)
+        for a, b in zip(spec.objects, again.objects):
+            assert a.label == b.label
+            assert np.linalg.norm(a.position - b.position) < 2e-3  # resting, as placed
+            assert abs(np.angle(np.exp(1j * (a.yaw - b.yaw)))) < 1e-2
+
+
+def test_ring_slides_on_station_shaft_with_clearance():
+    """A ring dropped onto the shaft comes to rest on the base, centred within ~1 mm."""
+    with World() as world:
+        from core.robot.scenes import ObjectPlacement, SceneSpec
+        st = model_for("measurement_station")
+        spec = SceneSpec("t", [ObjectPlacement("measurement_station", [0.5, 0.1], 0.3)])
+        world.load_scene(spec)
+        from core.robot.bodies import spawn_object
+        top = st.size[2]
+        world.bodies["bearing_ring"] = spawn_object(world.client, "bearing_ring",
+                                                    [0.5015, 0.1, top + 0.015], [0, 0, 0, 1])
+        world.step(1500)
+        from core.robot import checks
+        res = checks.inserted(world, "bearing_ring", "measurement_station")
+        assert res.ok, res.reason
+        # the clearance is real: the ring is off-centre by at most ~1 mm
+        pos, _ = world.object_pose("bearing_ring")
+        assert np.hypot(pos[0] - 0.5, pos[1] - 0.1) < 1.4e-3
+
+
+def test_containers_hold_particles():
+    with World() as world:
+        world.load_scene(make_scene("pick_pour"))
+        pts = world.particle_positions("potted_meat_can")
+        pos, quat = world.object_pose("potted_meat_can")
+        local = (pts - pos) @ quat_to_rot(quat)
+        assert len(pts) == 10
+        assert np.all(np.abs(local[:, :2]).max(axis=0) < [0.021, 0.0445])  # inside the walls
+        assert np.all(local[:, 2] < 0)  # resting on the can's bottom

@@ -1,0 +1,103 @@
+"""The compatibility check (paper Eq. 1) on the four canonical cases and its bookkeeping."""
+
+import numpy as np
+import pytest
+
+from core.tpkmp import KMP, compatibility
+
+S = np.linspace(0, 1, 60)
+
+
+def kmp_with_std(std):
+    """A calibrated KMP whose reference std per phase and dim is ``std`` (60, 7)."""
+    sigma = np.zeros((60, 7, 7))
+    sigma[:, np.arange(7), np.arange(7)] = std**2
+    return KMP.from_reference(S, np.zeros((60, 7)), sigma, length_scale=0.03).calibrated()
+
+
+def profile(first, second, dims=range(7), base=0.05):
+    std = np.full((60, 7), base)
+    for d in dims:
+        std[:, d] = np.where(S < 0.5, first, second)
+    return std
+
+
+def test_complementary_variances_are_compatible():
+    a = kmp_with_std(profile(0.002, 0.08))
+    b = kmp_with_std(profile(0.08, 0.002))
+    rep = compatibility(a, b)
+    assert rep.compatible and bool(rep)
+    owners = [r.owner for r in rep.regions]
+    assert owners[0] == "a" and owners[-1] == "b" and "conflict" not in owners
+    assert set(owners) <= {"a", "b", "none"}
+    assert rep.fraction("a") == pytest.approx(0.5, abs=0.08)
+    assert rep.fraction("b") == pytest.approx(0.5, abs=0.08)
+    assert rep.regions[0].start == 0.0 and rep.regions[-1].end == 1.0
+    # worst margin by hand: over dominated samples, smallest winning std gap minus tau
+    gaps = []
+    for i, who in enumerate(rep.owner):
+        if who in ("a", "b"):
+            diff = rep.std_b[i] - rep.std_a[i] if who == "a" else rep.std_a[i] - rep.std_b[i]
+            gaps.append(diff[diff > rep.tau].min() - rep.tau)
+    assert rep.worst_margin == pytest.approx(min(gaps), abs=1e-15)
+    assert rep.worst_margin > 0
+    assert "regions a 0.00" in rep.reason
+
+
+def test_uniformly_high_variances_are_rejected():
+    rep = compatibility(kmp_with_std(np.full((60, 7), 0.08)), kmp_with_std(np.full((60, 7), 0.085)))
+    assert not rep.compatible
+    assert rep.fraction("none") == 1.0 and np.isnan(rep.worst_margin)
+    assert "never dominates" in rep.reason
+
+
+def test_uniformly_low_variances_are_rejected():
+    rep = compatibility(
+        kmp_with_std(np.full((60, 7), 0.002)), kmp_with_std(np.full((60, 7), 0.003))
+    )
+    assert not rep.compatible and rep.fraction("none") == 1.0
+    assert [r.owner for r in rep.regions] == ["none"]
+
+
+def test_dimension_wise_conflict_is_rejected():
+    std_a = np.full((60, 7), 0.05)
+    std_b = np.full((60, 7), 0.05)
+    std_a[:, 0], std_b[:, 0] = 0.002, 0.08  # a is certain in x
+    std_a[:, 1], std_b[:, 1] = 0.08, 0.002  # b is certain in y
+    rep = compatibility(kmp_with_std(std_a), kmp_with_std(std_b))
+    assert not rep.compatible and rep.fraction("conflict") == 1.0
+    assert "disagree" in rep.reason
+    # tolerated only if explicitly allowed (then nobody dominates)
+    assert not compatibility(kmp_with_std(std_a), kmp_with_std(std_b), max_conflict=1.0).compatible
+
+
+def test_ties_do_not_decide_and_the_gripper_is_ignored_by_default():
+    std_a = profile(0.002, 0.08, dims=[0])  # only x differs; other dims tie
+    std_b = profile(0.08, 0.002, dims=[0])
+    std_a[:, 6], std_b[:, 6] = 0.001, 0.09  # the gripper would make a win everywhere
+    rep = compatibility(kmp_with_std(std_a), kmp_with_std(std_b))
+    assert rep.compatible and rep.dims == (0, 1, 2, 3, 4, 5)
+    with_gripper = compatibility(kmp_with_std(std_a), kmp_with_std(std_b), dims=range(7))
+    assert not with_gripper.compatible and with_gripper.fraction("conflict") > 0.4
+
+
+def test_tau_and_max_none_decide_borderline_cases():
+    a = kmp_with_std(profile(0.002, 0.018))
+    b = kmp_with_std(profile(0.018, 0.002))
+    assert compatibility(a, b, tau=0.01).compatible
+    assert not compatibility(a, b, tau=0.02).compatible  # gap 0.016 < tau: all ties
+    mostly_tied = compatibility(
+        kmp_with_std(profile(0.002, 0.05, base=0.05)), kmp_with_std(np.full((60, 7), 0.05))
+    )
+    assert not mostly_tied.compatible  # b never dominates
+
+
+def test_too_much_undominated_phase_is_rejected():
+    std_a = np.full((60, 7), 0.05)
+    std_b = np.full((60, 7), 0.05)
+    std_a[S < 0.3] = 0.002
+    std_b[S > 0.7] = 0.002
+    a, b = kmp_with_std(std_a), kmp_with_std(std_b)
+    rep = compatibility(a, b)
+    assert rep.fraction("none") > 0.3 and not rep.compatible and "no KMP dominates" in rep.reason
+    assert compatibility(a, b, max_none=0.5).compatible

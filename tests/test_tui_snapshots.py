@@ -1,0 +1,98 @@
+"""Snapshot tests of every screen with deterministic content (fixed size, no cursor blink, no
+clock, synthetic skills with fixed provenance, the nominal workcell layout).
+
+Update with ``pytest tests/test_tui_snapshots.py --snapshot-update`` and look at the report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from test_tui_support import library_with, type_line, wait_idle, wait_rows
+
+from clasp_tui.adapters import CompatData
+from clasp_tui.app import AppConfig, make_app
+from clasp_tui.screens.compat import CompatScreen
+from clasp_tui.screens.demo import DemoScreen
+from clasp_tui.screens.review import ReviewScreen
+
+SIZE = (120, 40)
+
+
+def _app(tmp_path, names=("pick_and_place", "place_fruit")):
+    return make_app(AppConfig(library=library_with(tmp_path / "lib", names=names),
+                              cursor_blink=False))
+
+
+def test_chat_screen(snap_compare, tmp_path):
+    async def run_before(pilot):
+        await pilot.pause(0.2)  # the input has focus before the first key
+        await type_line(pilot, "/help")
+        await wait_idle(pilot, pilot.app)
+
+    assert snap_compare(_app(tmp_path), terminal_size=SIZE, run_before=run_before)
+
+
+def test_library_screen(snap_compare, tmp_path):
+    async def run_before(pilot):
+        await pilot.press("f2")
+        await pilot.pause(0.2)
+        await wait_rows(pilot, 2)
+
+    assert snap_compare(_app(tmp_path), terminal_size=SIZE, run_before=run_before)
+
+
+def fixed_compat_data() -> CompatData:
+    """Analytic std curves (a certain early, b late, a conflict band in between) so the
+    snapshot does not move when the learning code is tuned; the numbers from real models are
+    asserted in test_tui_compat.py."""
+    s = np.linspace(0.0, 1.0, 200)
+    dims = (0, 1, 2, 3, 4, 5)
+    std_a = np.column_stack([0.01 + 0.2 * s**2 * (1 + 0.1 * d) for d in dims])
+    std_b = np.column_stack([0.01 + 0.2 * (1 - s) ** 2 * (1 + 0.1 * d) for d in dims])
+    owner = np.where(s < 0.45, "a", np.where(s > 0.55, "b", "none")).astype("<U8")
+    owner[(s > 0.48) & (s < 0.5)] = "conflict"
+    cuts = np.flatnonzero(owner[1:] != owner[:-1]) + 1
+    starts, ends = np.r_[0, cuts], np.r_[cuts - 1, len(s) - 1]
+    regions = [(float(s[a]), float(s[b]), str(owner[a])) for a, b in zip(starts, ends, strict=True)]
+    t = np.linspace(0.0, 1.0, 120)
+    mean_a = np.column_stack([0.5 + 0 * t, -0.2 + 0.1 * t, 0.3 - 0.2 * np.sin(np.pi * t)])
+    mean_b = np.column_stack([0.5 + 0 * t, 0.25 - 0.1 * (1 - t), 0.35 - 0.2 * t])
+    w = t[:, None] ** 2
+    return CompatData(("pick_and_place.object", "place_fruit.target"), s, std_a, std_b, dims,
+                      owner, regions, 0.01, -0.004, False,
+                      "dimensions disagree on 4 of 200 phase samples", t,
+                      (1 - w) * mean_a + w * mean_b,
+                      {"pick_and_place.object": mean_a, "place_fruit.target": mean_b})
+
+
+def test_compatibility_screen(snap_compare, tmp_path):
+    data = fixed_compat_data()
+
+    async def run_before(pilot):
+        pilot.app.push_screen(CompatScreen(data))
+        await pilot.pause(0.3)
+
+    assert snap_compare(_app(tmp_path, names=()), terminal_size=SIZE, run_before=run_before)
+
+
+def test_demonstration_screen(snap_compare, tmp_path):
+    async def run_before(pilot):
+        pilot.app.push_screen(DemoScreen(missing="insert", command="insert the ring",
+                                         prompt="I have no skill to insert. Please "
+                                                "demonstrate by guiding the end effector."))
+        for _ in range(100):
+            await pilot.pause(0.05)
+            if pilot.app.screen.session is not None:
+                break
+        await pilot.pause(0.2)
+
+    assert snap_compare(_app(tmp_path, names=()), terminal_size=SIZE, run_before=run_before)
+
+
+def test_review_screen(snap_compare, tmp_path):
+    async def run_before(pilot):
+        pilot.app.push_screen(ReviewScreen("pick_and_place"))
+        await pilot.pause(0.3)
+
+    assert snap_compare(_app(tmp_path, names=("pick_and_place",)), terminal_size=SIZE,
+                        run_before=run_before)
