@@ -100,8 +100,11 @@ cases:
   - {command: "flip the plate over", scene: tabletop, expect: request_demo, missing: rotate}
   - {command: "pull the plate towards me", scene: tabletop, expect: request_demo, missing: pull}
   # --- composition: no single seed skill pours and then places
-  - {command: "pour the meat can into the cracker box and then put it on the plate", scene: tabletop, expect: compose, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
-  - {command: "empty the spam into the box and place it on the plate afterwards", scene: tabletop, expect: compose, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
+  # The reasoner proposes pick_and_pour.source + .target with pick_and_place.target here, but the
+  # compatibility constraint rejects it for the seed models (the pour source frame and the place
+  # target frame disagree dimension-wise during the approach), so the right answer is a request.
+  - {command: "pour the meat can into the cracker box and then put it on the plate", scene: tabletop, expect: request_demo, missing: pour+place, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
+  - {command: "empty the spam into the box and place it on the plate afterwards", scene: tabletop, expect: request_demo, missing: pour+place, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
   # --- clarify: object not in view or ambiguous
   - {command: "put the banana on the plate", scene: tabletop, expect: clarify}
   - {command: "put the apple on the plate", scene: no_plate, expect: clarify}

@@ -2,9 +2,10 @@
 
 Synthetic pick-and-place data: 4 demos of ~10 s at 100 Hz, 7 outputs, 2 frames. For each number
 of reference points N, times the fit (alignment, GMM/GMR, both local KMPs) and a fused prediction
-of 1000 phase samples (means and full covariances), then the same local KMPs computed naively
-(``np.linalg.inv`` of each full system, a Python loop over queries) on the same reference
-databases, fused by the same code, and reports ratios and the largest output difference.
+of 1000 phase samples (means and full covariances; ``predict_cold_s`` on a new phase grid,
+``predict_s`` on a grid seen before, whose kernel basis is cached), then the same local KMPs
+computed naively (``np.linalg.inv`` of each full system, a Python loop over queries) on the same
+reference databases, fused by the same code, and reports ratios and the largest output difference.
 
 Usage: ``python benchmarks/tpkmp.py [--sizes 100 200 500] [--queries 1000]``; prints one JSON
 object. The machine is shared and 2-core: set ``OPENBLAS_NUM_THREADS=1`` for stable numbers
@@ -100,6 +101,9 @@ def run(sizes: list[int], n_queries: int) -> dict:
         fit_s, model = timed(lambda n=n: TPKMP.fit(demos, n_reference=n), repeat)
         kmps = {name: model.local(name) for name in model.frame_names}
         factor_s, _ = timed(lambda kmps=kmps: [k._factor() for k in kmps.values()], repeat)
+        grids = iter([phase * (1.0 - 1e-9 * (k + 1)) for k in range(repeat)])
+        cold_s, _ = timed(lambda m=model, g=grids: m.predict(frames, next(g)), repeat)
+        model.predict(frames, phase)  # prime the cache: ``predict_s`` is the warm cost
         pred_s, fast = timed(lambda m=model: m.predict(frames, phase), repeat)
         naive_fit_s, naive = timed(lambda kmps=kmps: {k: NaiveKMP(v) for k, v in kmps.items()})
         naive_pred_s, slow = timed(lambda m=model, nv=naive: fused(nv, m, frames, phase))
@@ -121,10 +125,12 @@ def run(sizes: list[int], n_queries: int) -> dict:
                 "fit_s": round(fit_s, 4),
                 "kmp_factor_s": round(factor_s, 4),
                 "predict_s": round(pred_s, 4),
+                "predict_cold_s": round(cold_s, 4),
                 "naive_kmp_inverse_s": round(naive_fit_s, 4),
                 "naive_predict_s": round(naive_pred_s, 4),
                 "kmp_fit_speedup": round(naive_fit_s / factor_s, 2),
                 "predict_speedup": round(naive_pred_s / pred_s, 2),
+                "predict_cold_speedup": round(naive_pred_s / cold_s, 2),
                 "max_abs_diff": float(diff),
                 "max_abs_diff_local_kmps": float(local_diff),
             }
@@ -152,9 +158,10 @@ def run(sizes: list[int], n_queries: int) -> dict:
         "accuracy": accuracy,
         "goals": {
             "fit_under_1s_at_N100": first["n_reference"] == 100 and first["fit_s"] < 1.0,
-            "predict_under_100ms_at_N100": first["n_reference"] == 100 and first["predict_s"] < 0.1,
+            "predict_under_100ms_at_N100": first["n_reference"] == 100
+            and first["predict_cold_s"] < 0.1,
             "predict_3x_faster_at_N500": any(
-                r["n_reference"] == 500 and r["predict_speedup"] >= 3 for r in results
+                r["n_reference"] == 500 and r["predict_cold_speedup"] >= 3 for r in results
             ),
             "outputs_equal_1e-8": all(r["max_abs_diff"] < 1e-8 for r in results),
             "local_kmp_outputs_equal_1e-8": all(

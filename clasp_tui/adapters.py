@@ -51,7 +51,7 @@ class CompatData:
     dims : tuple of int, length D
         Output dimensions compared (indices into :data:`DIM_NAMES`).
     owner : ndarray of str, shape (S,)
-        ``a``, ``b``, ``none`` or ``conflict`` per phase sample.
+        ``a``, ``b``, ``none``, ``conflict`` or ``transit`` per phase sample.
     regions : list of (float, float, str)
         Maximal runs ``(start, end, owner)``.
     tau, worst_margin : float

@@ -20,7 +20,7 @@ __all__ = [
     "std_specs",
 ]
 
-OWNER_COLORS = {"a": "#1f3a5a", "b": "#4a2a12", "conflict": "#5a1a1a"}
+OWNER_COLORS = {"a": "#1f3a5a", "b": "#4a2a12", "conflict": "#5a1a1a", "transit": "#2a2a2a"}
 """Background of the phase regions each KMP dominates (``none`` is unshaded)."""
 SERIES_COLORS = ("#4fa3ff", "#ffa040")
 DEMO_COLORS = ("#5f7f9f", "#7f9f5f", "#9f7f5f", "#9f5f8f", "#5f9f9f")

@@ -106,3 +106,21 @@ def test_gap_insert_and_pose_suites_run_end_to_end(ctx, tmp_path):
     assert {"gap", "insert", "pose_vision", "pose_manual"} <= set(doc)
     assert doc["pose_vision"]["two_cameras"]["trials"] == 1
     assert doc["insert"]["without_symmetry"]["trials"] == 1
+
+
+def test_a_skill_that_cannot_be_demonstrated_makes_failed_trials(ctx):
+    from core.evaluation.suites import ObjectSuite
+    from core.evaluation.trials import train_skill
+
+    key = "pick_master_chef_can"  # 102 mm wide: the 80 mm gripper cannot take it
+    res = train_skill(ctx.job(key, "pick", {"pick": "master_chef_can"}, 3))
+    if res["name"] is not None:
+        pytest.skip("the demonstrator grasped the master chef can")
+    assert res["error"]
+    ctx.trained[key] = res
+    suite = ObjectSuite()
+    why = ctx.failed(key)
+    rec = suite.unrun(suite.spec(ctx, 0, group="master_chef_can->apple", config={}), why)
+    assert rec["success"] is False and rec["reason"].startswith(f"training {key} failed")
+    assert summarize([rec])["master_chef_can->apple"]["successes"] == 0
+    del ctx.trained[key]

@@ -56,13 +56,12 @@ def test_pick_and_place_apple_on_plate(tmp_path):
     assert np.all(np.sum(rec.quaternion[1:] * rec.quaternion[:-1], axis=1) > 0)
 
 
-@pytest.mark.slow
 def test_pick_and_pour_meat_can_into_cracker_box(tmp_path):
     _demo_then_replay("pick_and_pour", 2, tmp_path)
 
 
 def test_insert_ring_onto_station(tmp_path):
-    _demo_then_replay("insert", 3, tmp_path)
+    _demo_then_replay("pick_and_insert", 3, tmp_path)
 
 
 @pytest.mark.slow

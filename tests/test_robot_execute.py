@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from core.robot import execute as ex
 from core.robot.execute import execute_trajectory, waypoint_trajectory
 from core.robot.world import World
 
@@ -16,31 +17,20 @@ def test_workspace_violation_is_refused_before_moving():
         assert np.linalg.norm(world.arm.tcp_pose()[0] - p0) < 1e-6
 
 
-def test_pressing_into_the_table_stops_with_a_reason():
+def test_pressing_into_the_table_stops_with_a_reason(monkeypatch):
+    monkeypatch.setitem(ex.WORKSPACE, "z", (-0.2, 0.8))  # let the target go below the table top
     with World() as world:
         p0, q0 = world.arm.tcp_pose()
-        # command the TCP 8 cm below the table top: the fingers hit the table and press
-        traj = waypoint_trajectory(p0, q0, [(p0 * [1, 1, 0] + [0, 0, 0.0], q0, 0.08, 3.0)])
-        traj[1][-1, 2] = 0.0
-        res = execute_trajectory(world, traj[0], traj[1] - [0, 0, 0.0], traj[2], traj[3])
-        assert res.ok  # reaching z = 0 touches lightly (fingertips are below the TCP) ...
-        deep = waypoint_trajectory(*world.arm.tcp_pose(), [(p0 * [1, 1, 0], q0, 0.08, 0.5)])
-        deep[1][:, 2] -= np.linspace(0, 0.0, len(deep[0]))
-        # ... then push down through it by forcing the target below the workspace's floor
-        p_low = deep[1].copy()
-        p_low[:, 2] = np.minimum(p_low[:, 2], 0.0)
-        from core.robot import execute as ex
-        floor = ex.WORKSPACE["z"]
-        ex.WORKSPACE["z"] = (-0.2, floor[1])
-        try:
-            p_low[-1, 2] = -0.15
-            p_low[len(p_low) // 2:, 2] = -0.15
-            res = execute_trajectory(world, deep[0], p_low, deep[2], deep[3])
-        finally:
-            ex.WORKSPACE["z"] = floor
-        assert not res.ok
-        assert "safety stop" in res.reason and "table" in res.reason and " N " in res.reason
-        assert res.max_contact_force > ex.FORCE_LIMIT or res.max_contact_force > 60
+        goal = np.array([p0[0], p0[1], -0.08])
+        traj = waypoint_trajectory(p0, q0, [(goal, q0, 0.08, 3.0)])
+        res = execute_trajectory(world, *traj)
+        assert not res.ok and not res.cancelled
+        assert res.reason.startswith("safety stop") and "and table exceeds 70 N" in res.reason
+        assert res.max_contact_force > ex.FORCE_LIMIT
+        # stopped safely: the arm holds just above the table instead of pushing on
+        world.step(500)
+        assert ex.contact_forces(world)[0][0] < ex.FORCE_LIMIT
+        assert world.arm.tcp_pose()[0][2] > 0.0
 
 
 def test_cancel_and_progress():

@@ -53,7 +53,7 @@ def test_scene_from_objects_round_trip():
         world.load_scene(spec)
         truth = world.objects_truth()
         again = scene_from_objects(truth)
-        for a, b in zip(spec.objects, again.objects):
+        for a, b in zip(spec.objects, again.objects, strict=True):
             assert a.label == b.label
             assert np.linalg.norm(a.position - b.position) < 2e-3  # resting, as placed
             assert abs(np.angle(np.exp(1j * (a.yaw - b.yaw)))) < 1e-2

@@ -100,6 +100,8 @@ def test_cholesky_path_matches_dense_inverse(kernel, seed):
     assert np.abs(mean - ref_mean).max() < 1e-8
     assert np.abs(cov - ref_cov).max() < 1e-8
     assert np.abs(kmp.predict_mean(q) - ref_mean).max() < 1e-8
+    again = kmp.predict(q)  # served from the cached basis / projection
+    assert np.array_equal(again[1], cov) and np.array_equal(again[0], mean)
 
 
 def test_calibrated_scale_matches_reference_variances():

@@ -32,7 +32,7 @@ def test_typed_command_events_reach_the_log_and_history_recalls(app):
             kinds = [k for k, _ in log.entries]
             assert kinds[-2:] == ["you", "reply"]
             assert log.entries[-1][1].startswith("skills:")
-            assert "/perception vision|manual|truth" in log.plain_text()
+            assert "/perception vision|manual|truth" in " ".join(log.plain_text().split())
             # the event came from the assistant's own list, in order
             assert app.assistant.events[-1].message == log.entries[-1][1]
             await type_line(pilot, "/symmetry off")

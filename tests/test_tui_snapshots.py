@@ -7,13 +7,14 @@ Update with ``pytest tests/test_tui_snapshots.py --snapshot-update`` and look at
 from __future__ import annotations
 
 import numpy as np
-from test_tui_support import library_with, type_line, wait_idle, wait_rows
+from test_tui_support import library_with, synthetic_skill, type_line, wait_idle, wait_rows
 
 from clasp_tui.adapters import CompatData
 from clasp_tui.app import AppConfig, make_app
 from clasp_tui.screens.compat import CompatScreen
 from clasp_tui.screens.demo import DemoScreen
 from clasp_tui.screens.review import ReviewScreen
+from core.assistant.events import Event
 
 SIZE = (120, 40)
 
@@ -23,11 +24,47 @@ def _app(tmp_path, names=("pick_and_place", "place_fruit")):
                               cursor_blink=False))
 
 
+FLOW = [
+    ("observation", "I see `bearing_ring`, `ring_box`, `measurement_station` (truth).", {}),
+    ("decision", "I don't have a skill for inserting.", {"decision": "request_demo"}),
+    ("demo_request", "I don't have a skill for inserting. Please demonstrate by physically "
+                     "guiding the end effector.", None),  # logged only: it opens a screen
+    ("demo_recorded", "demonstration 1/4 recorded (26.8 s)", {}),
+    ("skill_trained", "trained **insert** on 4 demonstrations in 0.89 s (frames: ring, "
+                      "station)", {}),
+    ("skill_added", "added **insert** to the library", {}),
+    ("decision", "No single skill fits; composing pick_and_place.pick + insert.station.",
+     {"decision": "compose"}),
+    ("compatibility", "compatibility of pick_and_place.pick + insert.station: **holds**. "
+                      "regions a 0.00..0.48, b 0.52..1.00; worst margin 0.0031", {}),
+    ("execution", "executing **grasp_and_insert** (25.9 s)", {"phase": "start", "fraction": 0,
+                                                           "skill": "grasp_and_insert"}),
+    ("execution", "grasp_and_insert: 60%", {"phase": "progress", "fraction": 0.6,
+                                            "skill": "grasp_and_insert"}),
+    ("outcome", "**succeeded**: bearing_ring: axis offset 0.67 mm (clearance 1.0 mm)", {}),
+    ("clarify", "Which apple do you mean: `apple` or `apple_2`?", {}),
+    ("error", "ValueError: usage: /scene NAME [--seed N]", {}),
+]
+"""Every event kind the chat renders (fixed text: the core's wording may change freely)."""
+
+
 def test_chat_screen(snap_compare, tmp_path):
     async def run_before(pilot):
         await pilot.pause(0.2)  # the input has focus before the first key
-        await type_line(pilot, "/help")
+        await type_line(pilot, "/help")  # a real round trip through the assistant first
         await wait_idle(pilot, pilot.app)
+        pilot.app.action_clear()
+        pilot.app.chat.log_widget.add("you", "Insert the bearing ring into the measurement "
+                                             "station")
+        for kind, message, data in FLOW:
+            if data is None:
+                await pilot.pause(0.1)  # the events posted so far are shown first
+                pilot.app.chat.log_widget.add(kind, message)
+            else:
+                pilot.app._emit(Event(kind, message, data))
+        await pilot.pause(0.3)
+        assert pilot.app.screen is pilot.app.chat
+        pilot.app.clear_notifications()
 
     assert snap_compare(_app(tmp_path), terminal_size=SIZE, run_before=run_before)
 
@@ -76,15 +113,20 @@ def test_compatibility_screen(snap_compare, tmp_path):
 
 
 def test_demonstration_screen(snap_compare, tmp_path):
+    """The capture screen after two demonstrations, drawn from fixed data (the live workcell
+    view is exercised in test_tui_demo.py; here the layout must not follow scene tuning)."""
+    skill = synthetic_skill()
+    objects = [skill.recordings[0].object(label) for label in ("apple", "plate")]
+
     async def run_before(pilot):
-        pilot.app.push_screen(DemoScreen(missing="insert", command="insert the ring",
-                                         prompt="I have no skill to insert. Please "
-                                                "demonstrate by guiding the end effector."))
-        for _ in range(100):
-            await pilot.pause(0.05)
-            if pilot.app.screen.session is not None:
-                break
-        await pilot.pause(0.2)
+        pilot.app.last_objects = objects
+        screen = DemoScreen(missing="insert", command="insert the ring", autostart=False,
+                            prompt="I have no skill to insert. Please demonstrate by guiding "
+                                   "the end effector.")
+        screen.demo_paths = [r.position for r in skill.recordings[:2]]
+        screen.state = "2 demonstrations kept"
+        pilot.app.push_screen(screen)
+        await pilot.pause(0.3)
 
     assert snap_compare(_app(tmp_path, names=()), terminal_size=SIZE, run_before=run_before)
 

@@ -32,9 +32,11 @@ def verdict_text(data: CompatData) -> Text:
     for owner, color in OWNER_COLORS.items():
         t.append(f" {owner} ", style=f"on {color}")
         t.append(" ")
-    frac = {o: 100 * float((data.owner == o).mean()) for o in ("a", "b", "none", "conflict")}
+    frac = {o: 100 * float((data.owner == o).mean())
+            for o in ("a", "b", "none", "conflict", "transit")}
     t.append(f"\ntau = {data.tau:g}   a {frac['a']:.0f}% · b {frac['b']:.0f}% · none "
-             f"{frac['none']:.0f}% · conflict {frac['conflict']:.0f}%   worst margin "
+             f"{frac['none']:.0f}% · conflict {frac['conflict']:.0f}% · transit "
+             f"{frac['transit']:.0f}%   worst margin "
              f"{data.worst_margin:.4f}\n")
     t.append(f"verdict: {data.verdict}", style="bold green" if data.compatible else "bold red")
     t.append(f" — {data.reason}")

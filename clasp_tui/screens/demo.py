@@ -33,7 +33,11 @@ KEYS = ("w/s +x/-x · a/d +y/-y · r/f up/down · u/o roll · i/k pitch · j/l y
 
 
 class DemoScreen(Screen):
-    """Capture ``n`` demonstrations of ``missing`` (what ``command`` needed), or of anything."""
+    """Capture ``n`` demonstrations of ``missing`` (what ``command`` needed), or of anything.
+
+    With ``autostart`` the teleop session (the assistant's workcell, in gravity compensation)
+    starts as soon as the assistant is idle; else on the first teleop key.
+    """
 
     BINDINGS: ClassVar[list[BindingType]] = [
         *(Binding(k, f"move({x}, {y}, {z})", show=False) for k, x, y, z in (
@@ -51,8 +55,9 @@ class DemoScreen(Screen):
     ]
 
     def __init__(self, missing: str | None = None, command: str | None = None,
-                 prompt: str | None = None, n: int = 4) -> None:
+                 prompt: str | None = None, n: int = 4, autostart: bool = True) -> None:
         super().__init__()
+        self.autostart = autostart  # False: no workcell until the first teleop key
         self.missing, self.command, self.n = missing, command, n
         self.prompt = prompt or DEFAULT_PROMPT
         self.session: TeachSession | None = None
@@ -78,7 +83,8 @@ class DemoScreen(Screen):
     def on_mount(self) -> None:
         self._redraw()
         self.set_interval(TICK, self._tick)
-        self.set_timer(0.01, self._try_start)
+        if self.autostart:
+            self.set_timer(0.01, self._try_start)
 
     def _try_start(self) -> None:
         """Show the workcell as soon as the assistant is free (it may still be finishing the

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from core.perception.types import Observation
-from core.tpkmp import compatibility, compose
+from core.tpkmp import KMP, compatibility, compose, retime
 from core.vlm.reasoner import CompositionProposal, DecisionError, Reasoner
 from core.vlm.schema import SkillSchema
 from skill_library.library import SkillLibrary
@@ -94,24 +96,91 @@ def _composed_name(proposal: CompositionProposal, sources: list[SkillSchema]) ->
     return "_and_".join(phases) or "composed"
 
 
+def report_dict(report) -> dict:
+    """A compatibility report as plain data (regions, margin, verdict; no per-sample arrays)."""
+    return {
+        "compatible": bool(report.compatible),
+        "reason": report.reason,
+        "worst_margin": float(report.worst_margin),
+        "tau": float(report.tau),
+        "dims": [int(d) for d in report.dims],
+        "regions": [{"start": r.start, "end": r.end, "owner": r.owner} for r in report.regions],
+        "fractions": {k: report.fraction(k) for k in ("a", "b", "none", "conflict", "transit")},
+    }
+
+
+GRASP_RELEASE_STD = 0.02
+"""Position std (m) at which a grasp part's local KMP is loose again after its grasp."""
+
+
+def grasp_end(kmp: KMP, level: float = GRASP_RELEASE_STD) -> float:
+    """Phase at which a grasp part has done its work: after its most certain sample, the first
+    phase where some position std exceeds ``level`` (the object is lifted and carried off)."""
+    s = np.linspace(0.0, 1.0, 201)
+    _, cov = kmp.predict(s)
+    sd = np.sqrt(np.diagonal(cov, axis1=1, axis2=2)[:, :3]).max(axis=1)
+    k = int(np.argmin(sd))
+    after = np.nonzero(sd[k:] > level)[0]
+    return float(s[k + after[0]]) if len(after) else 1.0
+
+
+def sequence_warps(skills: list[Skill], proposal: CompositionProposal) -> tuple[list, float]:
+    """Phase windows for a composition whose later part starts with the object in the hand.
+
+    A skill demonstrated with the object already held (its first primitive is not a grasp)
+    begins where another part's grasp ends: the grasp part keeps its phase up to its grasp end
+    ``s*``, then runs on; the held part is frozen at its start (and uninformative) until then,
+    then runs its whole phase. Returns ``(warps, duration)``; warps are all None (the common
+    phase) when no part is held.
+    """
+    held = [i for i, sk in enumerate(skills) if i > 0 and sk.schema.phases()[0] != "grasp"]
+    if len(skills) != 2 or not held:
+        return [None] * len(skills), float(np.mean([sk.duration for sk in skills]))
+    a, b = skills
+    s_star = grasp_end(a.model.local(proposal.parts[0].frame_role))
+    t_a, t_b = s_star * a.duration, b.duration
+    c = t_a / (t_a + t_b)
+    return [([0.0, c, 1.0], [0.0, s_star, 1.0], None),
+            ([0.0, c, 1.0], [0.0, 0.0, 1.0], (0.0, c))], t_a + t_b
+
+
 def try_composition(proposal: CompositionProposal, library: SkillLibrary,
                     tau: float = 0.01) -> tuple[bool, dict, Skill | None, object]:
-    """Check the mathematical compatibility of a proposal and build the composed skill."""
+    """Check the mathematical compatibility of a proposal and build the composed skill.
+
+    Every pair of parts taken from *different* skills must satisfy the compatibility constraint
+    (parts of one skill were learned together and need no check). Returns ``(ok, info,
+    skill, report)`` where ``report`` is the first failing (or the first) pairwise report.
+    """
     skills = [library.load(p.skill) for p in proposal.parts]
+    warps, duration = sequence_warps(skills, proposal)
     locals_ = [s.model.local(p.frame_role) for s, p in zip(skills, proposal.parts, strict=True)]
-    report = compatibility(locals_[0], locals_[1], tau=tau)
-    ok = bool(report.compatible)
+    locals_ = [k if w is None else retime(k, *w) for k, w in zip(locals_, warps, strict=True)]
+    pairs = [(i, j) for i in range(len(skills)) for j in range(i + 1, len(skills))
+             if proposal.parts[i].skill != proposal.parts[j].skill]
+    if not pairs:
+        raise DecisionError("a composition needs parts from at least two skills")
+    reports = [(i, j, compatibility(locals_[i], locals_[j], tau=tau)) for i, j in pairs]
+    failing = [r for r in reports if not r[2].compatible]
+    ok = not failing
+    i, j, report = (failing or reports)[0]
+
+    def name(k: int) -> str:
+        return f"{proposal.parts[k].skill}.{proposal.parts[k].frame_role}"
+
     info = {"parts": [{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts],
-            "compatible": ok, "report": report.to_dict()}
+            "compatible": ok, "report": {**report_dict(report), "a": name(i), "b": name(j)},
+            "pairs": [{"a": name(a), "b": name(b), "compatible": bool(r.compatible),
+                       "reason": r.reason} for a, b, r in reports]}
     if not ok:
         return False, info, None, report
     model = compose([(s.model, p.frame_role) for s, p in zip(skills, proposal.parts,
                                                             strict=True)],
-                    names=[p.role for p in proposal.parts])
+                    names=[p.role for p in proposal.parts], warps=warps, duration=duration)
     sources = [s.schema for s in skills]
-    name = _composed_name(proposal, sources)
-    schema = composed_schema(proposal, sources, name)
-    skill = Skill(name, model, schema, [], make_provenance(
+    skill_name = _composed_name(proposal, sources)
+    schema = composed_schema(proposal, sources, skill_name)
+    skill = Skill(skill_name, model, schema, [], make_provenance(
         scene="", demonstrator="composition", n_demos=0,
         parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
     return True, info, skill, report

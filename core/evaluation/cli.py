@@ -33,6 +33,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="working directory for the trained skills (reused across runs)")
     ap.add_argument("--resume", action="store_true",
                     help="reuse the finished trials of an interrupted run with the same seed")
+    ap.add_argument("--no-run", action="store_true",
+                    help="with --resume: report the finished trials only, run nothing new")
     ap.add_argument("--partial", default="",
                     help="mark the report as partial, with this explanation")
     return ap
@@ -62,7 +64,7 @@ def eval_main(argv: list[str] | None = None) -> int:
             ck.flush()
 
         result = run_suite(names, ctx, trials, workers=args.workers, done=done,
-                           on_record=keep)
+                           on_record=keep, execute=not args.no_run)
     doc = write_report(result, args.name, args.out, ctx, partial=args.partial)
     rows = {k: {f: v[f] for f in ("successes", "trials", "rate", "false_alarms",
                                   "served_requests") if f in v} for k, v in doc.items()}

@@ -14,7 +14,7 @@ import numpy as np
 
 from core.evaluation import figures
 from core.evaluation.records import PAPER, rate
-from core.evaluation.suites import OBJECT_SET, POUR
+from core.evaluation.suites import INSERT_COMMAND, OBJECT_SET, POUR
 
 __all__ = ["machine_info", "results_json", "write_report"]
 
@@ -110,6 +110,11 @@ def write_report(result: dict, name: str, out: str | Path, ctx, partial: str = "
     return doc
 
 
+def _dedupe(kinds: list[str]) -> list[str]:
+    """Collapse runs of the same event kind."""
+    return [k for i, k in enumerate(kinds) if i == 0 or kinds[i - 1] != k]
+
+
 def _plain(x):
     if isinstance(x, np.generic):
         return x.item()
@@ -133,7 +138,7 @@ def _figures(result: dict, name: str, fig_dir: Path, ctx) -> dict[str, Path]:
         figs["pose"] = figures.pose_scatter(
             {t: [r for r in recs["pose"] if r["group"] == g] for t, g in groups.items()},
             POUR["source"], fig_dir / f"{name}_pose_scatter.png", other=POUR["target"])
-    if "insert" in s and "insert" in result["extra"]:
+    if "insert" in s and result["extra"].get("insert", {}).get("composed_skill"):
         figs.update(_insert_figures(result["extra"]["insert"], name, fig_dir, ctx))
     return figs
 
@@ -212,6 +217,13 @@ def _markdown(doc: dict, meta: dict, figs: dict[str, Path], name: str) -> str:
                 "not compatible: " + step.get("report", {}).get("reason", ""))
             lines.append(f"- {step['step']}: {what}"
                          + (f" ({step.get('skill')})" if step.get("skill") else ""))
+        flow = doc["insert"].get("fig1_flow")
+        if flow:
+            lines += ["", f"Fig. 1 flow typed into `core.assistant.session.Assistant` "
+                      f"(\"{INSERT_COMMAND}\", then \"yes\"), events: "
+                      + " -> ".join(_dedupe(flow["kinds"])) +
+                      f"; outcome: **{'success' if flow['success'] else 'failure'}** "
+                      f"({flow['reason']})"]
     if figs:
         lines += ["", "## Figures", ""]
         for key, path in figs.items():

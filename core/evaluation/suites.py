@@ -10,6 +10,7 @@ Experiment constants (objects, yaws, counts) are module-level data here, not bur
 from __future__ import annotations
 
 import math
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,8 +23,8 @@ __all__ = ["SUITES", "Context", "Suite", "run_suite"]
 
 OBJECT_SET = ["apple", "potted_meat_can", "cracker_box", "master_chef_can", "bearing_ring"]
 """The object-generalisation suite: train on each, test on each (paper: YCB objects + ring)."""
-COMPOSITION_PICKS = ["apple", "potted_meat_can", "bearing_ring", "master_chef_can"]
-COMPOSITION_PLACES = ["plate", "ring_box", "measurement_station", "cracker_box"]
+COMPOSITION_PICKS = ["apple", "potted_meat_can", "bearing_ring", "cracker_box"]
+COMPOSITION_PLACES = ["plate", "ring_box", "measurement_station", "master_chef_can"]
 """Skill ``i`` is demonstrated as pick ``COMPOSITION_PICKS[i]`` -> place ``COMPOSITION_PLACES[i]``;
 composition (i, j) takes skill i's pick frame and skill j's place frame."""
 POUR = {"source": "cracker_box", "target": "master_chef_can"}
@@ -32,6 +33,9 @@ INSERT_YAWS_DEG = [0.0, 45.0, 90.0, 135.0, 180.0]
 INSERT_REGION = (0.45, 0.58, 0.08, 0.24)
 """Station (x_min, x_max, y_min, y_max) for the insertion configurations (m)."""
 INSERT_COMMAND = "Insert the bearing ring into the measurement station"
+INSERT_GRASP_FROM = "place_2"
+"""The composition's grasp phase comes from the ring pick-and-place skill (same grasp-then-goal
+phase structure as the demonstrated insertion; a pick-only skill's phase does not line up)."""
 GAP_FILE = Path(__file__).with_name("gap_requests.yaml")
 DEFAULT_TRIALS = {"object": 50, "pose": 30, "composition": 16, "gap": 40, "insert": 15}
 """Default size of each suite (object: trials over the 25 cells; pose and insert:
@@ -66,14 +70,19 @@ class Context:
     def library_dir(self) -> Path:
         return self.work / "library"
 
-    def library(self, name: str = "library", keys: list[str] | None = None):
-        """A library at ``work/name`` holding the trained skills of ``keys`` (default all)."""
+    def library(self, name: str = "library", keys: list[str] | None = None,
+                fresh: bool = False):
+        """A library at ``work/name`` holding the trained skills of ``keys`` (default all);
+        ``fresh`` empties it first."""
         from skill_library.library import SkillLibrary
 
+        if fresh:
+            shutil.rmtree(self.work / name, ignore_errors=True)
+            self._installed = {k for k in self._installed if k[0] != name}
         lib = SkillLibrary.init(self.work / name, empty=True)
         for key in keys if keys is not None else list(self.trained):
             skill_name = self.trained[key]["name"]
-            if (name, key) not in self._installed:
+            if skill_name is not None and (name, key) not in self._installed:
                 lib.add(SkillLibrary(self.work / "train" / key).load(skill_name), overwrite=True)
                 self._installed.add((name, key))
         return lib
@@ -90,6 +99,13 @@ class Context:
         return {"key": key, "library": str(self.work / "train" / key), "task": task,
                 "roles": roles, "n": self.demos, "seed": self.seed * 10_000 + 100 * index,
                 "name": key}
+
+    def failed(self, *keys: str) -> str | None:
+        """Why one of these skills could not be trained (None if all were)."""
+        for key in keys:
+            if self.trained[key].get("error"):
+                return f"training {key} failed: {self.trained[key]['error']}"
+        return None
 
     def trial_seed(self, suite_index: int, k: int) -> int:
         return self.seed * 10_000 + 1_000 * (suite_index + 1) + k
@@ -111,6 +127,12 @@ class Suite:
     def summarize(self, records: list[dict], extra: dict) -> dict[str, dict]:
         """Report rows: key -> ``{"successes", "trials", ...}``."""
         raise NotImplementedError
+
+    def unrun(self, spec: dict, why: str) -> dict:
+        """The record of a trial that cannot run (its skill could not be trained): a failure."""
+        return {**{k: spec.get(k) for k in ("suite", "group", "index", "seed", "skill",
+                                            "bindings", "config")},
+                "decision": "none", "success": False, "reason": why}
 
     def spec(self, ctx: Context, k: int, **fields) -> dict:
         base = {"suite": self.name, "index": k, "seed": ctx.trial_seed(self.index, k),
@@ -143,16 +165,21 @@ class ObjectSuite(Suite):
     def prepare(self, ctx, n):
         from core.robot.scenes import make_scene
 
-        specs = []
+        specs, decided = [], []
         for k, (train, test) in enumerate(self.cells(n)):
             t = ctx.trained[f"pick_{train}"]
             seed = ctx.trial_seed(self.index, k)
-            specs.append(self.spec(ctx, k, group=f"{train}->{test}", skill=t["name"],
-                                   scene="pick", scene_kwargs={"pick": test},
-                                   bindings={t["frames"][0]: test},
-                                   config={"trained_on": train, "tested_on": test,
-                                           **_pose_config(make_scene("pick", seed, pick=test))}))
-        return specs, [], {}
+            spec = self.spec(ctx, k, group=f"{train}->{test}", skill=t["name"],
+                             scene="pick", scene_kwargs={"pick": test},
+                             bindings={(t["frames"] or ["object"])[0]: test},
+                             config={"trained_on": train, "tested_on": test,
+                                     **_pose_config(make_scene("pick", seed, pick=test))})
+            why = ctx.failed(f"pick_{train}")
+            if why:
+                decided.append(self.unrun(spec, why))
+            else:
+                specs.append(spec)
+        return specs, decided, {}
 
     def summarize(self, records, extra):
         cells = summarize(records)
@@ -176,7 +203,9 @@ class PoseSuite(Suite):
         from core.robot.scenes import make_scene
 
         t = ctx.trained["pour"]
-        bindings = dict(zip(t["frames"], [POUR["source"], POUR["target"]], strict=True))
+        why = ctx.failed("pour")
+        bindings = dict(zip(t["frames"] or ["source", "target"],
+                            [POUR["source"], POUR["target"]], strict=True))
         specs = []
         for c in range(n):
             seed = ctx.trial_seed(self.index, c)
@@ -187,6 +216,8 @@ class PoseSuite(Suite):
                                        scene="pick_pour", scene_kwargs=dict(POUR),
                                        bindings=bindings, perception=mode, cameras=cams,
                                        config=config))
+        if why:
+            return [], [self.unrun(sp, why) for sp in specs], {}
         return specs, [], {}
 
     def summarize(self, records, extra):
@@ -223,6 +254,13 @@ class CompositionSuite(Suite):
         for k, (i, j) in enumerate(self.pairs(n)):
             a, b = ctx.trained[f"place_{i}"], ctx.trained[f"place_{j}"]
             pick, place = COMPOSITION_PICKS[i], COMPOSITION_PLACES[j]
+            why = ctx.failed(f"place_{i}", f"place_{j}")
+            if why:
+                decided.append(self.unrun({"suite": self.name, "group": f"{pick}->{place}",
+                                           "index": k, "seed": ctx.trial_seed(self.index, k),
+                                           "config": {"pick": pick, "place": place,
+                                                      "compatible": False}}, why))
+                continue
             proposal = CompositionProposal(
                 [CompositionPart(a["name"], a["frames"][0], "object"),
                  CompositionPart(b["name"], b["frames"][-1], "target")],
@@ -303,6 +341,8 @@ class InsertSuite(Suite):
     def jobs(self, ctx, n):
         return {**{k: v for k, v in ObjectSuite().jobs(ctx, 25).items()
                    if k == "pick_bearing_ring"},
+                **{k: v for k, v in CompositionSuite().jobs(ctx, 16).items()
+                   if k in ("place_0", INSERT_GRASP_FROM)},
                 "insert": ctx.job("insert", "insert",
                                   {"ring": "bearing_ring", "station": "measurement_station"}, 30)}
 
@@ -313,7 +353,7 @@ class InsertSuite(Suite):
 
         flow = []
         obs = _observe_scene("ring_station")
-        lib = ctx.library("insert_library", ["pick_bearing_ring"])
+        lib = ctx.library("insert_library", ["pick_bearing_ring"], fresh=True)
         before = decide(INSERT_COMMAND, obs, lib, ctx.reasoner)
         flow.append({"step": "command", "text": INSERT_COMMAND, **before.to_dict()})
         if before.decision == "request_demo":
@@ -322,19 +362,31 @@ class InsertSuite(Suite):
         lib = ctx.library("insert_library", ["pick_bearing_ring", "insert"])
         after = decide(INSERT_COMMAND, obs, lib, ctx.reasoner)
         flow.append({"step": "retry", **after.to_dict()})
-        pick, ins = ctx.trained["pick_bearing_ring"], ctx.trained["insert"]
+        why = ctx.failed(INSERT_GRASP_FROM, "insert")
+        if why:
+            flow.append({"step": "composition", "text": why})
+            unrun = [self.unrun({"suite": self.name, "group": g, "index": 2 * c + k,
+                                 "seed": ctx.trial_seed(self.index, c),
+                                 "config": {"station_yaw_deg": INSERT_YAWS_DEG[c % 5]}}, why)
+                     for c in range(n) for k, g in enumerate(("symmetric", "as_perceived"))]
+            return [], unrun, {"flow": flow, "composed_skill": None, "compatible": False,
+                               "report": {}}
+        pick, ins = ctx.trained[INSERT_GRASP_FROM], ctx.trained["insert"]
         proposal = CompositionProposal(
             [CompositionPart(pick["name"], pick["frames"][0], "ring"),
              CompositionPart(ins["name"], ins["frames"][-1], "station")],
             {"ring": "bearing_ring", "station": "measurement_station"})
-        ok, info, skill, _ = compose_skills(proposal, lib)
+        ok, info, skill, _ = compose_skills(proposal, ctx.library())
         flow.append({"step": "composition", **info})
         name = "composed_grasp_and_insert"
         decision = "compose" if ok else "compose (incompatible)"
         ctx.library().add(renamed(skill, name), overwrite=True)
         bindings = {"ring": "bearing_ring", "station": "measurement_station"}
         rng = np.random.default_rng(ctx.seed * 10_000 + 4_321)
-        specs = []
+        flow_lib = ctx.library("flow_library", ["pick_bearing_ring", "place_0"], fresh=True)
+        specs = [self.spec(ctx, 0, kind="flow", group="fig1_flow", scene="ring_station",
+                           library=str(flow_lib.root), lines=[INSERT_COMMAND, "yes"],
+                           decision="assistant", config={"lines": [INSERT_COMMAND, "yes"]})]
         for c in range(n):
             x0, x1, y0, y1 = INSERT_REGION
             x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
@@ -364,8 +416,12 @@ class InsertSuite(Suite):
                     group, empty) for y in INSERT_YAWS_DEG}
         compatible = sum(bool(extra.get("compatible")) for r in records
                          if r["group"] == "symmetric")
+        flow = [r for r in records if r["group"] == "fig1_flow"]
         return {"insert": {**g.get("symmetric", empty), "by_yaw": by_yaw["symmetric"],
-                           "compatible": compatible},
+                           "compatible": compatible,
+                           "fig1_flow": {k: flow[0].get(k) for k in ("success", "reason",
+                                                                     "kinds", "decisions")}
+                           if flow else None},
                 "insert_as_perceived": {**g.get("as_perceived", empty),
                                         "by_yaw": by_yaw["as_perceived"]}}
 
@@ -431,7 +487,7 @@ SUITES: dict[str, Suite] = {s.name: s for s in (ObjectSuite(), PoseSuite(), Comp
 
 def run_suite(names: list[str], ctx: Context, trials: dict[str, int] | None = None,
               workers: int = 1, stream=None, done: list[dict] | None = None,
-              on_record=None) -> dict:
+              on_record=None, execute: bool = True) -> dict:
     """Train, prepare and run the named suites; returns every record and the summaries.
 
     Parameters
@@ -448,6 +504,8 @@ def run_suite(names: list[str], ctx: Context, trials: dict[str, int] | None = No
         Records of an interrupted run of the same suites: their trials are not run again.
     on_record : callable, optional
         ``on_record(record)`` for every executed trial as it finishes (a checkpoint).
+    execute : bool
+        False runs no new trial (only ``done`` ones are reported: a partial report).
 
     Returns
     -------
@@ -470,14 +528,16 @@ def run_suite(names: list[str], ctx: Context, trials: dict[str, int] | None = No
     specs, records, extra = [], {n: [] for n in names}, {}
     for n in names:
         s, decided, extra[n] = SUITES[n].prepare(ctx, sizes[n])
-        specs += s
+        specs += [(k / len(s), sp) for k, sp in enumerate(s)]
         records[n] += decided
+    # interleave the suites, so that a run cut short has a share of every suite
+    specs = [sp for _, sp in sorted(specs, key=lambda fs: fs[0])]
     finished = {(r["suite"], r["index"]) for r in done or []}
     for r in done or []:
         if r["suite"] in records and (r["suite"], r["index"]) in {
                 (s["suite"], s["index"]) for s in specs}:
             records[r["suite"]].append(r)
-    specs = [s for s in specs if (s["suite"], s["index"]) not in finished]
+    specs = [s for s in specs if (s["suite"], s["index"]) not in finished and execute]
     for rec in run_parallel(run_trial, specs, workers, "+".join(names), stream=stream,
                             ok=lambda r: r.get("success") is True):
         records[rec["suite"]].append(rec)

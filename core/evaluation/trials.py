@@ -94,12 +94,35 @@ def run_trial(spec: dict) -> dict:
                                     "perception", "cameras", "symmetric", "config")}
     rec["decision"] = spec.get("decision", "match")
     try:
-        rec.update(_execute(spec))
+        rec.update(_flow(spec) if spec.get("kind") == "flow" else _execute(spec))
     except Exception as exc:  # a crash is a failed trial with its reason, never a lost one
         rec.update(success=False, reason=f"error: {type(exc).__name__}: {exc}",
                    traceback=traceback.format_exc(limit=4))
     rec["wall_time"] = round(time.perf_counter() - t0, 2)
     return rec
+
+
+def _flow(spec: dict) -> dict:
+    """The Fig. 1 chat flow through :class:`core.assistant.session.Assistant`: ``spec["lines"]``
+    are typed in turn; the outcome is the physics verdict of the last ``outcome`` event."""
+    from core.assistant.session import Assistant
+
+    assistant = Assistant(library=spec["library"], scene=spec["scene"], seed=spec["seed"],
+                          perception=spec.get("perception", "truth"))
+    events = []
+    try:
+        for line in spec["lines"]:
+            events += [{"line": line, "kind": e.kind, "message": e.message[:300]}
+                       for e in assistant.handle(line)]
+    finally:
+        assistant.close()
+    outcome = assistant.last_outcome or {}
+    decisions = [e["message"] for e in events if e["kind"] == "decision"]
+    errors = [e["message"] for e in events if e["kind"] == "error"]
+    reason = outcome.get("reason") or (f"error: {errors[0]}" if errors else "no execution")
+    return {"success": bool(outcome.get("success", False)), "reason": reason,
+            "events": events, "decisions": decisions,
+            "kinds": [e["kind"] for e in events]}
 
 
 def _execute(spec: dict) -> dict:
@@ -128,6 +151,8 @@ def _execute(spec: dict) -> dict:
             return {**out, "success": False,
                     "reason": f"not detected: {', '.join(lost)} (saw {', '.join(obs.labels())})"}
         frames = frames_for(obs, bindings, symmetric=bool(spec.get("symmetric", True)))
+        out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
+            f.quaternion[2], f.quaternion[3]))), 1) for role, f in frames.items()}
         T = max(100, int(skill.duration * 50))
         traj = skill.model.predict(frames, np.linspace(0.0, 1.0, T))
         res = execute_trajectory(world, traj.phase * traj.duration, traj.position,
@@ -159,14 +184,25 @@ def train_skill(job: dict) -> dict:
     Returns
     -------
     dict
-        ``name`` (the learned skill's name), ``frames``, ``job`` and ``wall_time``.
+        ``name`` (the learned skill's name, None if training failed), ``frames``, ``objects``,
+        ``schema_source``, ``job``, ``wall_time`` and, on failure, ``error``.
     """
+
+    t0 = time.perf_counter()
+    try:
+        return _train(job, t0)
+    except Exception as exc:  # e.g. an object the demonstrator cannot grasp: the trials say so
+        return {"name": None, "frames": [], "objects": {}, "schema_source": None, "job": job,
+                "error": f"{type(exc).__name__}: {exc}",
+                "wall_time": round(time.perf_counter() - t0, 2)}
+
+
+def _train(job: dict, t0: float) -> dict:
     from core.assistant.learn import learn_skill
     from core.robot.demonstrator import demonstration_set
     from core.vlm.reasoner import make_reasoner
     from skill_library.library import SkillLibrary
 
-    t0 = time.perf_counter()
     lib = SkillLibrary.init(job["library"], empty=True)
     if job["name"] in lib:
         skill = lib.load(job["name"])

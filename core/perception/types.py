@@ -72,7 +72,7 @@ class DetectedObject:
 
 @dataclass
 class Observation:
-    """What perception reports at one instant: the detected objects (and optionally an image path)."""
+    """What perception reports at one instant: the detected objects (and maybe an image path)."""
 
     objects: list[DetectedObject] = field(default_factory=list)
     image_path: str | None = None

@@ -1,9 +1,9 @@
 """The simulated Franka Panda: PyBullet body under torque control plus its pinocchio model.
 
-The URDF is loaded with ``URDF_USE_INERTIA_FROM_FILE`` (so PyBullet and pinocchio share inertias), the
-default velocity motors of the arm joints are disabled and link damping is zeroed: the arm moves only
-under the torques a controller applies each 1 ms step. The fingers are position-controlled with a force
-limit (the Panda gripper is a separate force-limited device).
+The URDF is loaded with ``URDF_USE_INERTIA_FROM_FILE`` (so PyBullet and pinocchio share
+inertias), the default velocity motors of the arm joints are disabled and link damping is zeroed:
+the arm moves only under the torques a controller applies each 1 ms step. The fingers are
+position-controlled with a force limit (the Panda gripper is a separate force-limited device).
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ class Arm:
     def reset(self, q: np.ndarray = HOME, gripper: float = GRIPPER_MAX) -> None:
         """Teleport the joints (only for set-up) and open the gripper to ``gripper`` metres."""
         c = self.client
-        for j, v in zip(_ARM_JOINTS, q):
+        for j, v in zip(_ARM_JOINTS, q, strict=True):
             p.resetJointState(self.body, j, float(v), 0.0, physicsClientId=c)
         for f in _FINGERS:
             p.resetJointState(self.body, f, gripper / 2, 0.0, physicsClientId=c)
@@ -96,14 +96,18 @@ class Arm:
         return self.model.kinematics(self.q, self.dq)
 
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """TCP position (3,) and quaternion ``[x, y, z, w]`` (4,) from the model at the current q."""
+        """TCP position (3,) and quaternion ``[x, y, z, w]`` (4,) from the model at current q."""
         self.read()
         pos, R = self.model.fk(self.q)
         return pos, rot_to_quat(R)
 
     # --------------------------------------------------------------- actuation
     def apply(self, tau: np.ndarray) -> np.ndarray:
-        """Apply arm torques (7,), clipped to the URDF effort limits; returns the applied torques."""
+        """Apply arm torques (7,), clipped to the URDF effort limits; returns the applied torques.
+
+        Call it once per physics step (the controllers do): PyBullet adds up TORQUE_CONTROL
+        commands issued between two steps.
+        """
         self.tau = np.clip(tau, -self.effort, self.effort)
         p.setJointMotorControlArray(self.body, _ARM_JOINTS, p.TORQUE_CONTROL,
                                     forces=self.tau.tolist(), physicsClientId=self.client)

@@ -1,10 +1,12 @@
 """PyBullet bodies built from the object catalogue (:mod:`core.robot.objects`).
 
-Every object is made of primitive shapes (spheres, cylinders, boxes) or small generated convex meshes:
-containers are compound shapes with a bottom and walls and an open top, the bearing ring is a ring of
-box segments (a 16-gon hole of inradius ``inner_radius``), the measurement station is a base block with
-a vertical shaft whose top is a chamfered cone. The body origin is the bounding-box centre (the
-catalogue's convention), so a resting object has its origin at ``size[2] / 2`` above the table.
+Every object is made of primitive shapes (spheres, cylinders, boxes) or small generated convex
+meshes: containers are compound shapes with a bottom and walls and an open top, the bearing ring is
+a ring of box segments (a 16-gon hole of inradius ``inner_radius``), the measurement station is a
+base block with a vertical shaft (its own low-friction link) whose top is a chamfered cone. The body
+origin is the bounding-box centre (the catalogue's convention), so a resting object has its origin
+at ``size[2] / 2`` above the table. Single-link objects and particles use PyBullet's maximal
+coordinates (much cheaper to simulate than multibodies).
 """
 
 from __future__ import annotations
@@ -68,12 +70,13 @@ def _shapes(model: ObjectModel) -> list[dict]:
         return parts
     if s == "station":  # the base block; the shaft and its chamfer are links (see spawn_object)
         hb = prm["base_height"]
-        return [{"type": p.GEOM_BOX, "half": (w / 2, d / 2, hb / 2), "pos": (0, 0, -h / 2 + hb / 2)}]
+        return [{"type": p.GEOM_BOX, "half": (w / 2, d / 2, hb / 2),
+                 "pos": (0, 0, -h / 2 + hb / 2)}]
     raise ValueError(f"object {model.label!r}: unknown shape {s!r}")
 
 
 def _frustum(r0: float, r1: float, height: float, n: int = 24) -> list[list[float]]:
-    """Vertices of a cone frustum, base radius ``r0`` at z = 0 and top radius ``r1`` at ``height``."""
+    """Vertices (2n, 3) of a cone frustum: radius ``r0`` at z = 0, ``r1`` at z = ``height``."""
     a = np.linspace(0, 2 * np.pi, n, endpoint=False)
     bottom = np.stack([r0 * np.cos(a), r0 * np.sin(a), np.zeros(n)], 1)
     top = np.stack([r1 * np.cos(a), r1 * np.sin(a), np.full(n, height)], 1)

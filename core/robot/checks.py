@@ -11,7 +11,7 @@ import numpy as np
 import pybullet as p
 
 from core.robot.control import quat_to_rot
-from core.robot.execute import FINGER_FORCE_LIMIT, FORCE_LIMIT, contact_forces
+from core.robot.execute import contact_forces, force_limit
 from core.robot.objects import model_for
 from core.robot.world import World
 
@@ -75,7 +75,8 @@ def grasped(world: World, obj: str, min_height: float = 0.01) -> CheckResult:
 
 
 def placed_on(world: World, obj: str, target: str, max_tilt: float = 0.35) -> CheckResult:
-    """``obj`` rests on ``target``'s top surface, upright, released (no finger contact)."""
+    """``obj`` rests on ``target``'s top surface (or, for an open container, anywhere from its rim
+    down to its floor), upright, released (no finger contact), within the target's footprint."""
     pos, quat = world.object_pose(obj)
     tpos, tquat = world.object_pose(target)
     tm = model_for(target)
@@ -85,7 +86,11 @@ def placed_on(world: World, obj: str, target: str, max_tilt: float = 0.35) -> Ch
     touch = _touching(world, world.bodies[obj])
     tilt = _tilt(quat) if model_for(obj).symmetry != "full" else 0.0
     released = "finger" not in touch and not any(k.startswith("panda") for k in touch)
-    on = target in touch and abs(gap) < 0.012 and "table" not in touch
+    level_ok = abs(gap) < 0.012
+    if tm.container:  # an open container: resting on its rim or inside on its floor
+        floor = -tm.size[2] + tm.params.get("wall", 0.004)
+        level_ok = floor - 0.012 < gap < 0.012
+    on = target in touch and level_ok and "table" not in touch
     ok = inside and on and released and tilt <= max_tilt
     reason = (f"{obj} on {target}: offset ({local[0] * 1000:.0f}, {local[1] * 1000:.0f}) mm from "
               f"its centre, bottom {gap * 1000:.1f} mm above its top, tilt "
@@ -135,7 +140,7 @@ def inserted(world: World, ring: str, station: str, tolerance: float = 0.0005) -
 def safe(world: World) -> CheckResult:
     """No robot contact force above the safety limits right now (collision / excessive force)."""
     for f, link, other in contact_forces(world):
-        limit = FINGER_FORCE_LIMIT if "finger" in link else FORCE_LIMIT
+        limit = force_limit(link, other)
         if f > limit:
             return CheckResult(False, f"contact force {f:.1f} N between {link} and {other} "
                                       f"exceeds {limit:.0f} N")

@@ -1,7 +1,7 @@
 """Torque controllers of the arm: gravity compensation and Cartesian impedance.
 
-Each controller is a callable ``controller(world)`` run by :meth:`World.step` before every 1 ms physics
-step; it reads the arm state, evaluates the pinocchio model and applies joint torques.
+Each controller is a callable ``controller(world)`` run by :meth:`World.step` before every 1 ms
+physics step; it reads the arm state, evaluates the pinocchio model and applies joint torques.
 
 References
 ----------

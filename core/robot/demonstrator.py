@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.robot.arm import GRIPPER_MAX, rot_to_quat
+from core.robot.arm import GRIPPER_MAX
 from core.robot.control import rotvec
 from core.robot.execute import min_jerk
 from core.robot.objects import model_for
@@ -28,13 +28,13 @@ from core.robot.scenes import make_scene
 from core.robot.teach import Hand, Recorder
 from core.robot.world import DT, World
 
-__all__ = ["TASKS", "demonstration_set", "grasp_pose", "scripted_demo", "side_grasp_pose",
-           "top_down"]
+__all__ = ["TASKS", "demonstration_set", "grasp_pose", "scripted_demo", "top_down"]
 
 TASKS = {
     "pick_and_place": ("pick_place", ("pick", "place")),
     "pick_and_pour": ("pick_pour", ("source", "target")),
     "insert": ("insert", ("ring", "station")),
+    "pick_and_insert": ("insert", ("ring", "station")),
     "pick": ("pick", ("pick",)),
 }
 """Task name -> (scene maker name, object roles)."""
@@ -42,11 +42,13 @@ TASKS = {
 PALM_CLEARANCE = 0.038
 """Distance from the TCP up to the underside of the hand (m), with a small margin."""
 LIFT = 0.15
+"""Lift height (m) after a grasp."""
 SIDE_HEIGHT = 0.004
 """A pour source is taken from the side, the TCP this far above its centre (m)."""
 POUR_APPROACH = np.pi / 4
 """Preferred world direction (rad) of the side-grasp approach: comfortable for the Panda's wrist."""
 POUR_TILT = 120.0
+"""Roll (deg) of the pour about the approach axis."""
 POUR_LEAD = -0.03
 """Offset (m) of the pour lip from the target centre along the mouth's facing direction: the lip
 is held short of the centre, towards the side the can body is on, so the stream lands mid-box."""
@@ -87,6 +89,10 @@ def grasp_pose(label: str, position, quaternion,
     low ones.
     """
     m = model_for(label)
+    if not m.graspable or m.size[0] > GRIPPER_MAX - 0.004:
+        why = (f"its narrow side is {m.size[0] * 1000:.0f} mm and the gripper opens to "
+               f"{GRIPPER_MAX * 1000:.0f} mm" if m.graspable else "it is not graspable")
+        raise ValueError(f"{label!r} cannot be grasped: {why}")
     h = m.size[2]
     c = np.asarray(position, dtype=float)
     if m.shape == "sphere":
@@ -97,20 +103,6 @@ def grasp_pose(label: str, position, quaternion,
         dz = max(h / 2 - (0.025 if depth is None else depth), -h / 2 + 0.012)
         yaw = _wrap_half(_yaw_of(quaternion) + np.pi / 2)
     return c + np.array([0.0, 0.0, dz]), top_down(yaw)
-
-
-def side_grasp_pose(label: str, position, quaternion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Side grasp of an upright box-like container: TCP position (3,), rotation (3, 3), approach (3,).
-
-    The approach ``a`` is the object's y axis (sign pointing away from the robot), the fingers close
-    across its x axis and the hand's x axis points up.
-    """
-    c = np.asarray(position, dtype=float)
-    yaw = _yaw_of(quaternion)
-    a = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
-    if a @ np.array([c[0], c[1], 0.0]) < 0:
-        a = -a
-    return c + np.array([0.0, 0.0, 0.014]) - 0.008 * a, _side(a), a
 
 
 def _side(a: np.ndarray) -> np.ndarray:
@@ -129,8 +121,7 @@ class _Person:
         self.hand.attach()
         self.recorder = Recorder(world)
         self.tempo = tempo
-        pos, quat = world.arm.tcp_pose()
-        self.pos = pos
+        self.pos, _ = world.arm.tcp_pose()
         self.rot = self.hand.target_rotation.copy()
 
     def t(self, seconds: float) -> float:
@@ -186,10 +177,12 @@ class _Person:
             self.world.step(20)
             kin = self.world.arm.kinematics()
             e = pos - kin.position
-            if np.linalg.norm(e) < tol and np.linalg.norm(kin.velocity[:3]) < 0.005:
+            speed = np.linalg.norm(kin.velocity[:3])
+            if np.linalg.norm(e) < tol and speed < 0.005:
                 break
-            bias += 0.3 * e
-            self.hand.target_position = pos + bias
+            if speed < 0.01:  # settled but off (a held object's weight): nudge the hand
+                bias += 0.1 * e
+                self.hand.target_position = pos + bias
         self.hand.target_rotation = R
         self.pos, self.rot = self.hand.target_position.copy(), R
 
@@ -250,11 +243,6 @@ def _pick_and_place(person: _Person, world: World, pick: str, place: str) -> Non
     person.go(release + [0, 0, 0.12], R, speed=0.15)
 
 
-def _ry(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 def _approach_axis(quaternion) -> np.ndarray:
     """The object's y axis (3,), signed to lie within 90 degrees of :data:`POUR_APPROACH`."""
     yaw = _yaw_of(quaternion)
@@ -279,7 +267,7 @@ def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> N
     a2 = _approach_axis(tquat)
     R2 = _side(a2)
     tilt = -np.deg2rad(POUR_TILT)
-    # the can in the TCP frame: centre (-SIDE_HEIGHT along x = down... ) -> mouth rim points
+    # the source in the TCP frame: its centre, up axis, and the two long rims of its mouth
     centre = R.T @ (pos - g)
     up = R.T @ np.array([0.0, 0.0, 1.0])
     half_x = m.size[0] / 2
@@ -307,12 +295,14 @@ def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> N
     person.go(person.pos + [0, 0, 0.06] - 0.06 * mouth_dir, R2, speed=0.15)
 
 
-def _insert(person: _Person, world: World, ring: str, station: str) -> None:
-    _pick_top(person, world, ring)
-    R = person.rot
+def _insert(person: _Person, world: World, ring: str, station: str, pick: bool = True) -> None:
+    if pick:
+        _pick_top(person, world, ring)
+    spos, squat = world.object_pose(station)
+    # the person squares the hand with the station's faces (its nearest quarter turn) on the way
+    R = top_down((_yaw_of(squat) + np.pi / 4) % (np.pi / 2) - np.pi / 4)
     off = _held_offset(world, ring)
     off[2] = 0.0
-    spos, _ = world.object_pose(station)
     top = _top(world, station)
     above = np.array([spos[0], spos[1], top + 0.035 + model_for(ring).size[2] / 2 + 0.004]) - off
     person.go(above + [0, 0, 0.05], R, via=0.05)
@@ -324,7 +314,11 @@ def _insert(person: _Person, world: World, ring: str, station: str) -> None:
 
 
 _SCRIPTS = {"pick_and_place": _pick_and_place, "pick_and_pour": _pick_and_pour,
-            "insert": _insert, "pick": lambda person, world, pick: None}
+            "insert": lambda person, world, **kw: _insert(person, world, pick=False, **kw),
+            "pick_and_insert": _insert, "pick": lambda person, world, pick: None}
+HELD_AT_START = {"insert": "ring"}
+"""Tasks whose demonstration starts with an object already in the hand (the role), as when a
+person hands the ring to the arm and then shows only the insertion: the missing capability."""
 
 
 def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
@@ -337,7 +331,9 @@ def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
         A world with the task's objects loaded and the arm at rest.
     task : str
         ``pick_and_place`` (pick=, place=), ``pick_and_pour`` (source=, target=),
-        ``insert`` (ring=, station=) or ``pick`` (pick=).
+        ``insert`` (ring=, station=; the ring is put in the hand before recording starts and
+        only the insertion is shown), ``pick_and_insert`` (the same, grasping the ring first) or
+        ``pick`` (pick=).
     rng : numpy.random.Generator
         Source of the timing and path variation.
     save_to : path, optional
@@ -360,6 +356,11 @@ def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
     binding = {**defaults, **objects}
     person = _Person(world, rng)
     world.arm.set_gripper(GRIPPER_MAX)
+    if task in HELD_AT_START:  # unrecorded set-up: the object is put in the hand at home
+        home = person.pos.copy(), person.rot.copy()
+        _pick_top(person, world, binding[HELD_AT_START[task]])
+        person.go(*home, speed=0.3)
+        person.pause(0.3)
     person.recorder.start()
     person.pause(0.4)
     if task == "pick":
@@ -406,7 +407,3 @@ def demonstration_set(task: str, n: int = 4, seed: int = 0,
         out.append(rec)
     return out
 
-
-def quaternion_of(R: np.ndarray) -> np.ndarray:
-    """Quaternion ``[x, y, z, w]`` (4,) of a rotation matrix (3, 3)."""
-    return rot_to_quat(R)

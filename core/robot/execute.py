@@ -22,11 +22,11 @@ from scipy.spatial.transform import Rotation, Slerp
 from core.robot.control import CartesianImpedance, rotvec
 from core.robot.world import DT, World
 
-__all__ = ["FORCE_LIMIT", "WORKSPACE", "ExecutionResult", "contact_forces",
+__all__ = ["FORCE_LIMIT", "WORKSPACE", "ExecutionResult", "contact_forces", "force_limit",
            "execute_trajectory", "min_jerk", "waypoint_trajectory", "workspace_violation"]
 
 WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0.86}
-"""TCP workspace limits: a box in the world frame (m) and a reach from the shoulder (0, 0, 0.333)."""
+"""TCP workspace limits: a box in the world frame (m), a reach from the shoulder (0, 0, 0.333)."""
 FORCE_LIMIT = 70.0
 """Largest allowed contact normal force (N) between a robot link and one other body."""
 FINGER_FORCE_LIMIT = 200.0
@@ -96,7 +96,8 @@ def workspace_violation(position: np.ndarray) -> str | None:
     reach = np.linalg.norm(pos - np.array([0.0, 0.0, 0.333]), axis=1)
     if reach.max() > WORKSPACE["reach"]:
         i = int(np.argmax(reach))
-        return f"sample {i} is out of reach: {reach[i]:.3f} m from the shoulder > {WORKSPACE['reach']}"
+        return (f"sample {i} is out of reach: {reach[i]:.3f} m from the shoulder > "
+                f"{WORKSPACE['reach']}")
     return None
 
 
@@ -113,6 +114,13 @@ def contact_forces(world: World) -> list[tuple[float, str, str]]:
     for (link, other), f in sums.items():
         out.append((f, arm.link_names[link], names.get(other, f"body {other}")))
     return sorted(out, reverse=True)
+
+
+def force_limit(link: str, other: str) -> float:
+    """Contact force limit (N) of a robot link against another body: fingers squeezing an object
+    may use :data:`FINGER_FORCE_LIMIT`; everything else, fingers on the table included,
+    :data:`FORCE_LIMIT`."""
+    return FINGER_FORCE_LIMIT if "finger" in link and other != "table" else FORCE_LIMIT
 
 
 def _continuous(quaternion: np.ndarray) -> np.ndarray:
@@ -199,7 +207,8 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     quaternion = _continuous(np.asarray(quaternion, dtype=float).reshape(T, 4))
     gripper = np.asarray(gripper, dtype=float).reshape(T)
     if T < 2 or np.any(np.diff(time) <= 0) or not np.all(np.isfinite(position)):
-        return ExecutionResult(False, "invalid trajectory: need >= 2 finite samples, increasing time")
+        return ExecutionResult(False, "invalid trajectory: need >= 2 finite samples and "
+                                      "increasing time")
     bad = workspace_violation(position)
     if bad:
         return ExecutionResult(False, f"refused: {bad}")
@@ -263,7 +272,7 @@ def _check_safety(world: World, tracking_error: float,
                   forces: list[tuple[float, str, str]]) -> str | None:
     arm = world.arm
     for f, link, other in forces:
-        limit = FINGER_FORCE_LIMIT if "finger" in link else FORCE_LIMIT
+        limit = force_limit(link, other)
         if f > limit:
             return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"
     dq = np.abs(arm.dq[:7])
@@ -273,7 +282,8 @@ def _check_safety(world: World, tracking_error: float,
         return (f"joint {j + 1} velocity {dq[j]:.2f} rad/s exceeds its limit "
                 f"{arm.velocity_limit[j]:.2f} rad/s")
     if tracking_error > TRACKING_LIMIT:
-        return f"tracking error {tracking_error * 1000:.0f} mm exceeds {TRACKING_LIMIT * 1000:.0f} mm"
+        return (f"tracking error {tracking_error * 1000:.0f} mm exceeds "
+                f"{TRACKING_LIMIT * 1000:.0f} mm")
     return None
 
 

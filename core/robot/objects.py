@@ -8,8 +8,8 @@ Conventions
 -----------
 ``size`` is the bounding-box extent ``[w, h, d]`` along the object's own x, y and z axes, in metres;
 z is the object's up axis and the body origin is the centre of its bounding box. ``symmetry`` is
-``"none"``, ``"z2"`` (180 degrees about z), ``"z4"`` (90 degrees about z), ``"z"`` (any angle about z)
-or ``"full"`` (a sphere).
+``"none"``, ``"z2"`` (180 degrees about z), ``"z4"`` (90 degrees about z), ``"z"`` (any angle
+about z) or ``"full"`` (a sphere).
 """
 
 from __future__ import annotations

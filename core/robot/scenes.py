@@ -116,7 +116,8 @@ _TASKS: dict[str, dict] = {
                   "roles": {"source": ("potted_meat_can", _SOURCE),
                             "target": ("cracker_box", _TARGET)}},
     "insert": {"doc": "pick the bearing ring and slide it onto the station shaft (ring=, station=)",
-               "roles": {"ring": ("bearing_ring", _PICK), "station": ("measurement_station", _PLACE)}},
+               "roles": {"ring": ("bearing_ring", _PICK),
+                         "station": ("measurement_station", _PLACE)}},
     "pick": {"doc": "pick one object and lift it (pick=)", "roles": {"pick": ("apple", _PICK)}},
 }
 

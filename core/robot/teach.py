@@ -17,8 +17,13 @@ import pybullet as p
 from scipy.spatial.transform import Rotation
 
 from core.robot.arm import GRIPPER_MAX, HAND_LINK, rot_to_quat
-from core.robot.control import (GravityCompensation, cartesian_inertia, damping_matrix,
-                                pose_error, quat_to_rot)
+from core.robot.control import (
+    GravityCompensation,
+    cartesian_inertia,
+    damping_matrix,
+    pose_error,
+    quat_to_rot,
+)
 from core.robot.recording import Recording
 from core.robot.world import DT, World
 
@@ -82,7 +87,7 @@ class Hand:
         d = Rotation.from_euler("xyz", [droll, dpitch, dyaw]).as_matrix()
         self.target_rotation = d @ self.target_rotation
 
-    def gripper(self, open: bool) -> None:  # noqa: A002 - the natural word for the API
+    def gripper(self, open: bool) -> None:
         """Open (0.08 m) or close (force-limited) the gripper."""
         self.world.arm.set_gripper(GRIPPER_MAX if open else 0.0)
 

@@ -76,7 +76,7 @@ class World:
     # ------------------------------------------------------------------ scene
     def load_scene(self, spec: SceneSpec, settle: float = 0.3) -> dict[str, int]:
         """Spawn the scene's objects (and particles), let them settle; returns label -> body id."""
-        for label, body in list(self.bodies.items()):
+        for body in list(self.bodies.values()):
             p.removeBody(body, physicsClientId=self.client)
         for ids in self.particles.values():
             for b in ids:

@@ -6,7 +6,7 @@ build compositions of skills.
 """
 
 from core.tpkmp.compatibility import CompatibilityReport, Region, compatibility
-from core.tpkmp.composition import compose
+from core.tpkmp.composition import compose, retime
 from core.tpkmp.data import Demonstration, Trajectory
 from core.tpkmp.kmp import KMP
 from core.tpkmp.model import DEFAULTS, TPKMP
@@ -23,4 +23,5 @@ __all__ = [
     "Trajectory",
     "compatibility",
     "compose",
+    "retime",
 ]

@@ -9,6 +9,13 @@ Rules (per phase sample ``s`` and compared dimension ``d``, ``sd`` = predicted s
 * Compatible iff there is no conflict sample (``max_conflict``, default 0, relaxes this to a
   fraction of the phase), each KMP dominates at least one region, and the ``none`` samples are
   at most ``max_none`` of the phase.
+* Transit: a run of undominated samples (``none`` or ``conflict``) in which *both* KMPs are
+  loose (some position std above ``transit_level``, default 1 cm) is the arm travelling between
+  the places where a frame governs (leaving the home pose each skill starts from, which no frame
+  explains, or handing over from one part to the next); the fused motion there blends two loose
+  predictions and changes nothing either skill was taught. A run of at most ``max_transit`` of
+  the phase (default 15 %) is labelled ``transit`` and counts neither as conflict nor as
+  undominated; a longer run is judged as usual (``max_transit=0`` is the plain rule).
 * The worst margin is the minimum over dominated samples of (the smallest std difference among the
   dimensions the owner wins) minus ``tau``; NaN when no sample is dominated.
 
@@ -35,7 +42,7 @@ POSE_DIMS = (0, 1, 2, 3, 4, 5)
 
 @dataclass(frozen=True)
 class Region:
-    """A maximal run of samples with one owner: ``"a"``, ``"b"``, ``"none"`` or ``"conflict"``."""
+    """A maximal run of samples with one owner: a, b, none, conflict or transit."""
 
     start: float
     end: float
@@ -50,7 +57,7 @@ class CompatibilityReport:
     ----------
     phase : ndarray, shape (S,)
     owner : ndarray of str, shape (S,)
-        ``"a"``, ``"b"``, ``"none"`` or ``"conflict"`` per sample.
+        ``"a"``, ``"b"``, ``"none"``, ``"conflict"`` or ``"transit"`` per sample.
     regions : list of Region
     worst_margin : float
     compatible : bool
@@ -99,6 +106,8 @@ def compatibility(
     max_none: float = 0.25,
     max_conflict: float = 0.0,
     phase: np.ndarray | int = 200,
+    max_transit: float = 0.15,
+    transit_level: float = 0.01,
 ) -> CompatibilityReport:
     """Check whether the phase splits into regions each dominated by exactly one KMP.
 
@@ -116,6 +125,10 @@ def compatibility(
         Largest allowed fraction of conflict samples (0: none allowed, the paper's rule).
     phase : array (S,) or int
         Phase samples; an int means ``linspace(0, 1, S)``.
+    max_transit : float
+        Longest run (fraction of the phase) of loose undominated samples treated as transit.
+    transit_level : float
+        Position std (m) above which a KMP is loose.
 
     Returns
     -------
@@ -137,6 +150,22 @@ def compatibility(
     owner[any_b & ~any_a] = "b"
     owner[any_a & any_b] = "conflict"
     owner = owner.astype(str)
+    pos = [k for k, d in enumerate(dims) if d < 3]
+    if pos and max_transit > 0:
+        loose = (sd_a[:, pos].max(axis=1) > transit_level) & \
+            (sd_b[:, pos].max(axis=1) > transit_level)
+        candidate = np.isin(owner, ("none", "conflict")) & loose
+        i = 0
+        while i < len(phase):
+            if not candidate[i]:
+                i += 1
+                continue
+            j = i
+            while j < len(phase) and candidate[j]:
+                j += 1
+            if j - i <= max_transit * len(phase):
+                owner[i:j] = "transit"
+            i = j
 
     margins = np.full(len(phase), np.nan)
     for who, wins, sign in (("a", a_wins, 1.0), ("b", b_wins, -1.0)):

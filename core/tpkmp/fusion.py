@@ -7,7 +7,6 @@ import numpy as np
 from core.tpkmp.poses import (
     Frame,
     left_jacobian,
-    left_jacobian_inv,
     quat_conjugate,
     quat_exp,
     quat_log,
@@ -110,11 +109,18 @@ def fuse_poses(
     position (T, 3), quaternion (T, 4), gripper (T,), cov (T, 7, 7)
     """
     base = quaternions[0]
+    eye = np.eye(7)
+    world_info = np.linalg.inv(covs)  # (P, T, 7, 7): small blocks, not the KMP system
     for _ in range(max(1, iterations)):
         w = quat_log(quat_multiply(quaternions, quat_conjugate(base)[None]))  # (P, T, 3)
-        g = np.broadcast_to(np.eye(7), covs.shape).copy()
-        g[..., 3:6, 3:6] = left_jacobian_inv(w)
+        # covariance in w coordinates is G C G^T with G = diag(I, J_l(w)^-1, 1), so the
+        # precision is G^-T C^-1 G^-1 with G^-1 = diag(I, J_l(w), 1)
+        g_inv = np.broadcast_to(eye, covs.shape).copy()
+        g_inv[..., 3:6, 3:6] = left_jacobian(w)
+        info = np.swapaxes(g_inv, -1, -2) @ world_info @ g_inv
         means = np.concatenate([positions, w, grippers[..., None]], axis=-1)
-        mean, cov = fuse_gaussians(means, g @ covs @ np.swapaxes(g, -1, -2))
+        cov = np.linalg.inv(info.sum(axis=0))
+        cov = 0.5 * (cov + np.swapaxes(cov, 1, 2))
+        mean = np.einsum("tij,tj->ti", cov, np.einsum("ptij,ptj->ti", info, means))
         base = quat_multiply(quat_exp(mean[:, 3:6]), base)
     return mean[:, :3], base, mean[:, 6], cov

@@ -43,7 +43,7 @@ _BASIS_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 _BASIS_LOCK = threading.Lock()
 
 
-def _row_basis(ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _row_basis(ks: np.ndarray) -> tuple[tuple, np.ndarray, np.ndarray]:
     """Numerical row space of a query kernel ``K* (T, N)``: ``K* = coeff @ basis.T``.
 
     Thin SVD with the usual rank tolerance ``max(T, N) * eps * s_max``. The last few results are
@@ -52,6 +52,8 @@ def _row_basis(ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
+    key : tuple
+        Identifies ``ks`` (shape and content hash).
     basis : ndarray, shape (N, r)
     coeff : ndarray, shape (T, r)
     """
@@ -59,7 +61,7 @@ def _row_basis(ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     with _BASIS_LOCK:
         hit = _BASIS_CACHE.get(key)
     if hit is not None:
-        return hit
+        return (key, *hit)
     u, d, vt = svd(ks, full_matrices=False, lapack_driver="gesdd", check_finite=False)
     rank = max(1, int(np.sum(d > d[0] * max(ks.shape) * np.finfo(float).eps)))
     out = (vt[:rank].T.copy(), u[:, :rank] * d[:rank])
@@ -67,7 +69,7 @@ def _row_basis(ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         while len(_BASIS_CACHE) >= 8:
             _BASIS_CACHE.pop(next(iter(_BASIS_CACHE)))
         _BASIS_CACHE[key] = out
-    return out
+    return (key, *out)
 
 
 def block_system(k: np.ndarray, sigma: np.ndarray, lam: float) -> np.ndarray:
@@ -106,10 +108,11 @@ class KMP:
     kernel: str = "rbf"
     length_scale: float = 0.05
     lambda_mean: float = 1.0
-    lambda_cov: float = 5.0
+    lambda_cov: float = 50.0
     cov_scale: float | None = None
     _alpha: np.ndarray = field(init=False, repr=False)
     _chol_cov: tuple = field(init=False, repr=False)
+    _projected: dict = field(init=False, repr=False, default_factory=dict)
 
     @classmethod
     def from_reference(
@@ -120,7 +123,7 @@ class KMP:
         kernel: str = "rbf",
         length_scale: float = 0.05,
         lambda_mean: float = 1.0,
-        lambda_cov: float = 5.0,
+        lambda_cov: float = 50.0,
         cov_scale: float | None = None,
     ) -> KMP:
         """Fit to a reference database.
@@ -204,7 +207,8 @@ class KMP:
         The quadratic form ``k*_t (K + lambda_c Sigma)^-1 k*_t^T`` of all T queries is computed at
         once: the query kernel ``K* (T, N)`` is split by a thin SVD into its numerical row space
         (rank r <= N), the cached Cholesky factor is solved against that basis only (r * O
-        right-hand sides) and the T small ``O x O`` forms follow by matrix products.
+        right-hand sides) and the T small ``O x O`` forms follow by matrix products. The basis and
+        its projected form are cached for repeated phase grids.
 
         Parameters
         ----------
@@ -219,11 +223,16 @@ class KMP:
         ks = kernel_matrix(s, self.s, self.kernel, self.length_scale)
         mean = ks @ self._alpha
         o = self.n_outputs
-        basis, coeff = _row_basis(ks)
+        key, basis, coeff = _row_basis(ks)
         rank = basis.shape[1]
-        rhs = (basis[:, None, :, None] * np.eye(o)[None, :, None, :]).reshape(-1, rank * o)
-        v = solve_triangular(self._chol_cov[0], rhs, lower=True, check_finite=False)
-        h = (v.T @ v).reshape(rank, o, rank, o)
+        h = self._projected.get(key)
+        if h is None:
+            rhs = (basis[:, None, :, None] * np.eye(o)[None, :, None, :]).reshape(-1, rank * o)
+            v = solve_triangular(self._chol_cov[0], rhs, lower=True, check_finite=False)
+            h = (v.T @ v).reshape(rank, o, rank, o)
+            if len(self._projected) >= 4:
+                self._projected.clear()
+            self._projected[key] = h
         z = (coeff @ h.reshape(rank, -1)).reshape(len(s), o, rank, o)
         quad = np.einsum("tojp,tj->top", z, coeff)
         cov = self.scale * (np.eye(o)[None] - quad)  # k** = 1 for both kernels

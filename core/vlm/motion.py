@@ -97,6 +97,9 @@ class MotionSummary:
     n_demos : int
     sizes : dict of str to tuple of float
         Bounding-box size of each object in the first demonstration.
+    held : str or None
+        The object already in the hand when the demonstrations start (the gripper starts closed
+        on it); it is not a frame, and holding it is the skill's precondition.
     """
 
     action: str
@@ -107,6 +110,7 @@ class MotionSummary:
     placed_on: dict[str, str] = field(default_factory=dict)
     n_demos: int = 0
     sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    held: str | None = None
 
     @property
     def labels(self) -> list[str]:
@@ -121,6 +125,7 @@ class MotionSummary:
             "max_tilt": round(self.max_tilt, 4),
             "placed_on": dict(self.placed_on),
             "n_demos": self.n_demos,
+            "held": self.held,
         }
 
 
@@ -135,6 +140,7 @@ class _Demo:
     evidence: list[str]
     tilt: float
     placed_on: dict[str, str]
+    held: bool = False
 
 
 def summarize(recordings: list[Recording]) -> MotionSummary:
@@ -159,7 +165,8 @@ def summarize(recordings: list[Recording]) -> MotionSummary:
     frames: list[FrameChoice] = []
     roles = ROLES.get(action, ("object", "target"))
     n_obj = len(recordings[0].objects)
-    if grasped is not None:
+    held = grasped if sum(d.held for d in agree) * 2 > len(agree) else None
+    if grasped is not None and held is None:
         frames.append(FrameChoice(roles[0], grasped, _reason_grasp(agree, grasped)))
     if target is not None and len(roles) > 1 and len(frames) < n_obj:
         frames.append(FrameChoice(roles[1], target, _reason_target(action, agree, target)))
@@ -167,9 +174,12 @@ def summarize(recordings: list[Recording]) -> MotionSummary:
     if len(demos) > 1:
         evidence.append(f"{len(agree)}/{len(demos)} demonstrations agree on {action}")
     sizes = {o["label"]: tuple(o["size"]) for o in recordings[0].objects}
+    if held is not None and target is None:
+        frames = []
     return MotionSummary(action=action, frames=frames, events=demos[0].events, evidence=evidence,
                          max_tilt=float(np.median([d.tilt for d in demos])),
-                         placed_on=demos[0].placed_on, n_demos=len(demos), sizes=sizes)
+                         placed_on=demos[0].placed_on, n_demos=len(demos), sizes=sizes,
+                         held=held)
 
 
 # ---------------------------------------------------------------------- one demonstration
@@ -184,7 +194,17 @@ def _analyse(rec: Recording) -> _Demo:
     releases = [i for i in range(1, H) if closed[i - 1] and not closed[i]]
     grasped = target = None
     i_g = i_r = None
-    if grasps and objects:
+    held = bool(H and closed[0] and objects)
+    if held:  # the demonstration starts with an object already in the hand
+        i_g = 0
+        dists = {o["label"]: _box_distance(rec.position[0], o) for o in objects}
+        grasped = min(dists, key=dists.get)
+        events.append(MotionEvent("held", 0.0, grasped,
+                                  f"in the hand from the start ({dists[grasped] * 100:.1f} cm)"))
+        evidence.append(f"the gripper starts closed on {grasped}: it is held, not grasped, so it "
+                        "is no frame of the skill")
+        i_r = releases[0] if releases else None
+    elif grasps and objects:
         i_g = grasps[0]
         dists = {o["label"]: _box_distance(rec.position[i_g], o) for o in objects}
         centre = {o["label"]: float(np.linalg.norm(rec.position[i_g] - o["position"]))
@@ -241,13 +261,15 @@ def _analyse(rec: Recording) -> _Demo:
         events.append(MotionEvent("release", float(phase[i_r]), target, "gripper opened"))
     if i_g is None:
         evidence.append("the gripper never closed: no grasp")
+    if held and action == "pick":
+        action = "unknown"
     placed_on = _placed_on(rec)
     if grasped in placed_on and action == "pick_and_place" and placed_on[grasped] != target:
         evidence.append(f"{grasped} ended on {placed_on[grasped]}, not {target}: using the end "
                         "scene")
         target = placed_on[grasped]
     events.sort(key=lambda e: e.phase)
-    return _Demo(action, grasped, target, events, evidence, max_tilt, placed_on)
+    return _Demo(action, grasped, target, events, evidence, max_tilt, placed_on, held)
 
 
 def _closed_mask(g: np.ndarray) -> np.ndarray:

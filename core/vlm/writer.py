@@ -14,7 +14,7 @@ from core.perception.types import Observation
 from core.vlm.motion import ROLES, MotionSummary
 from core.vlm.schema import Parameter, Primitive, SkillSchema
 
-__all__ = ["schema_for_action", "verify_schema", "write_schema"]
+__all__ = ["held_schema", "schema_for_action", "verify_schema", "write_schema"]
 
 _TEXT = {
     "pick_and_place": dict(
@@ -58,6 +58,32 @@ def _size(motion: MotionSummary, observation: Observation, label: str) -> str:
     if size is None:
         return label
     return f"{label} ({' x '.join(f'{v:.3f}' for v in size)} m)"
+
+
+def held_schema(action: str, held: str, target: str, name: str,
+                sizes: dict[str, str] | None = None) -> SkillSchema:
+    """A schema for demonstrations that start with ``held`` already in the hand.
+
+    Only the goal phase was shown, relative to ``target``: the skill has one frame (the goal
+    role) and holding the object is its precondition, so it composes with another skill's grasp.
+    """
+    t = _TEXT[action]
+    role = ROLES[action][1]
+    h, g = held.replace("_", " "), target.replace("_", " ")
+    sizes = sizes or {}
+    return SkillSchema(
+        skill_name=name,
+        explanation=f"With the {h} already in the gripper, "
+                    + t["goal_desc"].format(h, g) + ".",
+        example_usage=f"{name}({role}={sizes.get(target, target)})  # holding {held}",
+        preconditions=[f"the {h} is held in the gripper", *(p.format(h, g) for p in t["pre"][1:])],
+        postconditions=[p.format(h, g) for p in t["post"]],
+        primitive_skills=[Primitive(t["goal"], 1, role, t["goal_desc"].format(h, g))],
+        parameters={role: Parameter(t["roles"][1], target)},
+        object_order=[role],
+        action=action,
+        verbs=list(t["verbs"]),
+    )
 
 
 def schema_for_action(action: str, labels: list[str], name: str,
@@ -118,6 +144,13 @@ def write_schema(motion: MotionSummary, observation: Observation,
     """
     if not motion.frames:
         raise ValueError("the demonstrations show no grasp: no object to build a skill around")
+    if motion.held and motion.action in _TEXT and _TEXT[motion.action]["goal"]:
+        target = motion.frames[0].label
+        name = _snake(name_hint) if name_hint else motion.action
+        sizes = {target: _size(motion, observation, target)}
+        schema = held_schema(motion.action, motion.held, target, name, sizes)
+        fixed, _ = verify_schema(schema, motion, observation)
+        return fixed
     action = motion.action if motion.action in _TEXT else "pick"
     labels = [f.label for f in motion.frames][: len(ROLES[action])]
     if action != "pick" and len(labels) < 2:
