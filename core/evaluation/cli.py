@@ -56,6 +56,12 @@ def eval_main(argv: list[str] | None = None) -> int:
         done = [json.loads(line) for line in checkpoint.read_text().splitlines() if line]
     elif checkpoint.exists():
         checkpoint.unlink()
+    run_file = work / f"{args.name}_run.json"
+    if not (args.resume and run_file.exists()):
+        from core.evaluation.report import machine_info
+
+        run_file.write_text(json.dumps(machine_info()) + "\n", encoding="utf-8")
+    run = json.loads(run_file.read_text(encoding="utf-8"))
     trials = None if args.trials is None else dict.fromkeys(names, args.trials)
     t0 = time.perf_counter()
     with checkpoint.open("a", encoding="utf-8") as ck:
@@ -65,7 +71,7 @@ def eval_main(argv: list[str] | None = None) -> int:
 
         result = run_suite(names, ctx, trials, workers=args.workers, done=done,
                            on_record=keep, execute=not args.no_run)
-    doc = write_report(result, args.name, args.out, ctx, partial=args.partial)
+    doc = write_report(result, args.name, args.out, ctx, partial=args.partial, run=run)
     rows = {k: {f: v[f] for f in ("successes", "trials", "rate", "false_alarms",
                                   "served_requests") if f in v} for k, v in doc.items()}
     print(json.dumps({"suite": args.name, "seconds": round(time.perf_counter() - t0, 1),

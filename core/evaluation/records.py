@@ -71,22 +71,20 @@ def summarize_gap(records: list[dict]) -> dict:
 
 
 def _reason_head(reason: str) -> str:
-    """A short failure class: the text before the first number or colon detail."""
-    head = reason.split(":")[0] if reason.startswith(("execution stopped", "not detected",
-                                                      "error")) else reason
-    if head.startswith("execution stopped"):
-        detail = reason.split(": ", 2)
-        head = "safety stop: " + (detail[2].split(" between")[0].split(" exceeds")[0]
-                                  if len(detail) > 2 else "")
-        for word in ("contact force", "joint", "tracking error"):
-            if word in reason:
-                head = f"safety stop ({word})"
-    elif "particles" in reason:
-        head = "pour missed the target"
-    elif " on " in reason and "offset" in reason:
-        head = "not placed on the target"
-    elif "axis offset" in reason:
-        head = "ring not seated on the shaft"
-    elif "finger" in reason:
-        head = "not grasped and lifted"
-    return head
+    """A short failure class for the report, from a check's or a safety stop's reason."""
+    rules = [("cannot be grasped", "object wider than the gripper: no demonstration possible"),
+             ("training", "skill could not be trained"),
+             ("leaves the workspace", "refused: trajectory leaves the workspace"),
+             ("out of reach", "refused: trajectory out of reach"),
+             ("contact force", "safety stop (contact force)"),
+             ("velocity", "safety stop (joint velocity)"),
+             ("tracking error", "safety stop (tracking error)"),
+             ("not detected", "object not detected"),
+             ("particles", "pour missed the target"),
+             ("axis offset", "ring not seated on the shaft"),
+             ("offset (", "not placed on / in the target"),
+             ("finger", "not grasped and lifted")]
+    for needle, head in rules:
+        if needle in reason:
+            return head
+    return reason.split(":")[0][:60]

@@ -92,14 +92,19 @@ def _failures(row: dict) -> str:
     return "; ".join(f"{v} x {k}" for k, v in sorted(f.items(), key=lambda kv: -kv[1])) or "none"
 
 
-def write_report(result: dict, name: str, out: str | Path, ctx, partial: str = "") -> dict:
-    """Write ``<name>.json``, ``<name>.md`` and the figures into ``out``; returns the JSON doc."""
+def write_report(result: dict, name: str, out: str | Path, ctx, partial: str = "",
+                 run: dict | None = None) -> dict:
+    """Write ``<name>.json``, ``<name>.md`` and the figures into ``out``; returns the JSON doc.
+
+    ``run`` is :func:`machine_info` taken when the trials started (a resumed run's report says
+    when and on which commit its trials ran).
+    """
     out = Path(out)
     fig_dir = out / "figures"
     out.mkdir(parents=True, exist_ok=True)
     doc = results_json(result)
     meta = {**machine_info(), "suite": name, "seed": ctx.seed, "demonstrations": ctx.demos,
-            "partial": partial or None,
+            "partial": partial or None, "trials_started": run,
             "training": {k: {"skill": v["name"], "frames": v["frames"], "objects": v["objects"],
                              "wall_time": v["wall_time"]} for k, v in result["training"].items()}}
     figs = _figures(result, name, fig_dir, ctx)
@@ -172,6 +177,10 @@ def _markdown(doc: dict, meta: dict, figs: dict[str, Path], name: str) -> str:
     lines = [f"# CLASP evaluation: `{name}`", ""]
     if meta["partial"]:
         lines += [f"> **Partial results**: {meta['partial']}", ""]
+    started = meta.get("trials_started") or {}
+    if started and started.get("commit") != meta["commit"]:
+        lines += [f"- trials started: {started['date']} on commit `{started['commit']}`; "
+                  "the report was regenerated from their records later"]
     lines += [f"- date: {meta['date']}", f"- commit: `{meta['commit']}`",
               f"- machine: {meta['platform']}, {meta['cpu_count']} CPUs ({meta['processor']}), "
               f"Python {meta['python']}",

@@ -452,7 +452,7 @@ def compose_skills(proposal, library) -> tuple[bool, dict, object, object]:
     skill = Skill("composed", model, schema, [], make_provenance(
         scene="", demonstrator="composition", n_demos=0,
         parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
-    return True, info, skill, report
+    return ok, info, skill, report
 
 
 def report_dict(report) -> dict:
@@ -533,10 +533,12 @@ def run_suite(names: list[str], ctx: Context, trials: dict[str, int] | None = No
     # interleave the suites, so that a run cut short has a share of every suite
     specs = [sp for _, sp in sorted(specs, key=lambda fs: fs[0])]
     finished = {(r["suite"], r["index"]) for r in done or []}
+    by_id = {(sp["suite"], sp["index"]): sp for sp in specs}
     for r in done or []:
-        if r["suite"] in records and (r["suite"], r["index"]) in {
-                (s["suite"], s["index"]) for s in specs}:
-            records[r["suite"]].append(r)
+        sp = by_id.get((r["suite"], r["index"]))
+        if sp is not None:  # the finished trial, with this run's view of its configuration
+            records[r["suite"]].append({**r, "config": sp["config"],
+                                        "decision": sp.get("decision", r.get("decision"))})
     specs = [s for s in specs if (s["suite"], s["index"]) not in finished and execute]
     for rec in run_parallel(run_trial, specs, workers, "+".join(names), stream=stream,
                             ok=lambda r: r.get("success") is True):

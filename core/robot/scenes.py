@@ -90,12 +90,14 @@ _TARGET: _Region = ((0.45, 0.56, 0.10, 0.22), (-1.05, -0.55), (0.50, 0.16, -0.78
 _LAYOUTS: dict[str, dict] = {
     "tabletop": {
         "doc": "apple, plate, potted meat can, cracker box and master chef can on the table",
+        "sources": ("potted_meat_can",),  # holds pour particles
         "objects": {
             "apple": ((0.38, 0.55, -0.30, -0.05), (-np.pi, np.pi), (0.45, -0.12, 0.0)),
             "plate": ((0.45, 0.62, 0.05, 0.28), (-np.pi, np.pi), (0.52, 0.17, 0.0)),
-            "potted_meat_can": ((0.33, 0.50, -0.10, 0.15), (-np.pi, np.pi), (0.36, -0.01, 0.0)),
-            "cracker_box": ((0.52, 0.68, -0.30, 0.00), (-np.pi, np.pi), (0.62, -0.12, 0.0)),
-            "master_chef_can": ((0.33, 0.48, -0.32, -0.18), (-np.pi, np.pi), (0.36, -0.27, 0.0)),
+            # the pour pair keeps the orientations the pour skill is shown in (see _SOURCE)
+            "potted_meat_can": ((0.33, 0.50, -0.10, 0.15), (-1.05, -0.55), (0.36, -0.01, -0.785)),
+            "cracker_box": ((0.52, 0.68, -0.30, 0.00), (-1.05, -0.55), (0.62, -0.12, -0.785)),
+            "master_chef_can": ((0.30, 0.40, 0.20, 0.32), (-np.pi, np.pi), (0.34, 0.27, 0.0)),
         },
     },
     "ring_station": {
@@ -175,7 +177,7 @@ def make_scene(name: str, seed: int | None = None, **overrides) -> SceneSpec:
     particles = int(overrides.pop("particles", DEFAULT_PARTICLES))
     if name in _LAYOUTS:
         regions = dict(_LAYOUTS[name]["objects"])
-        sources: set[str] = set()
+        sources: set[str] = set(_LAYOUTS[name].get("sources", ()))
     elif name in _TASKS:
         regions = {}
         sources = set()

@@ -41,6 +41,8 @@ MIN_SWING = 0.003
 apple (7.5 cm) in the 8 cm gripper closes by only ~5 mm."""
 ABOVE_MARGIN = 0.03
 """Horizontal margin (m) beyond an object's half footprint that still counts as 'above' it."""
+POUR_REACH = 0.12
+"""How far (m) beyond a container's rim the TCP may be while the source it holds pours into it."""
 
 ROLES = {
     "pick_and_place": ("object", "target"),
@@ -231,6 +233,8 @@ def _analyse(rec: Recording) -> _Demo:
     if i_g is not None and max_tilt > TILT_POUR:
         i_t = int(np.argmax(tilt))
         under = _above(rec.position[i_t], others, containers_only=True)
+        if under is None:  # the TCP is off to the side of the mouth it pours from
+            under = _near_container(rec.position[i_t], others)
         if under is not None:
             target, action = under, "pick_and_pour"
             events.append(MotionEvent("tilt", float(phase[i_t]), under,
@@ -302,6 +306,20 @@ def _above(p: np.ndarray, objects: list[dict], containers_only: bool = False) ->
         # above the object's mid-height: the TCP may be inside a container when it lets go
         if p[2] > top - 0.5 * o["size"][2] and d < 0.5 * max(o["size"][:2]) + ABOVE_MARGIN \
                 and d < best_d:
+            best, best_d = o["label"], d
+    return best
+
+
+def _near_container(p: np.ndarray, objects: list[dict]) -> str | None:
+    """The nearest open container whose rim is within ``POUR_REACH`` (horizontally) of ``p`` and
+    below it: a tilted source is held by its side, so its mouth, not the TCP, is over the target."""
+    best, best_d = None, np.inf
+    for o in objects:
+        if not _is_container(o["label"]):
+            continue
+        top = o["position"][2] + 0.5 * o["size"][2]
+        d = _hdist(p, o) - 0.5 * max(o["size"][:2])
+        if p[2] > top and d < POUR_REACH and d < best_d:
             best, best_d = o["label"], d
     return best
 
