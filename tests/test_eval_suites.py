@@ -99,8 +99,12 @@ def test_gap_insert_and_pose_suites_run_end_to_end(ctx, tmp_path):
     flow = res["extra"]["insert"]["flow"]
     assert flow[0]["decision"] == "request_demo"
     ins = res["records"]["insert"]
-    assert {r["group"] for r in ins} == {"symmetric", "as_perceived"}
-    assert all(r["config"]["station_yaw_deg"] == 0.0 for r in ins)
+    assert {r["group"] for r in ins} == {"symmetric", "as_perceived", "fig1_flow"}
+    assert all(r["config"]["station_yaw_deg"] == 0.0 for r in ins if r["group"] != "fig1_flow")
+    chat = next(r for r in ins if r["group"] == "fig1_flow")
+    assert chat["kinds"].index("demo_request") < chat["kinds"].index("skill_added")
+    assert ("outcome" in chat["kinds"]) or not chat["success"]
+    assert res["summary"]["insert"]["fig1_flow"]["success"] == chat["success"]
     assert len(res["records"]["pose"]) == 3
     doc = results_json(res)
     assert {"gap", "insert", "pose_vision", "pose_manual"} <= set(doc)

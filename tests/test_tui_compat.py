@@ -9,6 +9,7 @@ from test_tui_support import library_with, synthetic_skill, type_line, wait_idle
 
 from clasp_tui.adapters import compat_from_decision, compat_from_parts
 from clasp_tui.app import AppConfig, make_app
+from clasp_tui.plots import OWNER_COLORS
 from clasp_tui.screens.compat import CompatScreen, verdict_text
 from clasp_tui.widgets.plot import PlotView
 from core.assistant.decision import Decision
@@ -78,7 +79,7 @@ def test_f3_opens_the_plot_of_the_last_composition(tmp_path):
             plots = list(screen.query(PlotView))
             assert len(plots) == 9  # 6 std dims + fused x, y, z
             assert plots[0].spec.title == "std x [m]" and plots[6].spec.title.startswith("x [m]")
-            assert {b.color for b in plots[0].spec.bands} <= {"#1f3a5a", "#4a2a12", "#5a1a1a"}
+            assert {b.color for b in plots[0].spec.bands} <= set(OWNER_COLORS.values())
             await pilot.press("escape")
             await pilot.pause(0.2)
             assert app.screen is app.chat

@@ -427,27 +427,34 @@ class InsertSuite(Suite):
 
 
 def compose_skills(proposal, library) -> tuple[bool, dict, object, object]:
-    """Check a composition proposal's compatibility and build the composed skill.
+    """Check a two-part composition and build the composed skill, whatever the verdict.
 
-    The steps of :func:`core.assistant.decision.try_composition`, with a JSON-able report, except
-    that the skill is built even when the check fails: the suites execute every composition and
-    record the verdict beside the physics outcome.
+    The rules of :func:`core.assistant.decision.try_composition` (a part demonstrated with the
+    object already in the hand is sequenced after the other's grasp; two parts of one skill need
+    no check), except that the skill is also built when the check fails: the suites execute
+    every composition and record the verdict beside the physics outcome.
 
     Returns
     -------
     (compatible, info, Skill, CompatibilityReport)
     """
-    from core.assistant.decision import composed_schema
-    from core.tpkmp import compatibility, compose
+    from core.assistant.decision import composed_schema, sequence_warps
+    from core.tpkmp import compatibility, compose, retime
     from skill_library.skill import Skill, make_provenance
 
     skills = [library.load(p.skill) for p in proposal.parts]
+    warps, duration = sequence_warps(skills, proposal)
     pairs = [(s.model, p.frame_role) for s, p in zip(skills, proposal.parts, strict=True)]
-    report = compatibility(pairs[0][0].local(pairs[0][1]), pairs[1][0].local(pairs[1][1]))
-    ok = bool(report.compatible)
+    local = [m.local(f) if w is None else retime(m.local(f), *w)
+             for (m, f), w in zip(pairs, warps, strict=True)]
+    report = compatibility(local[0], local[1])
+    same = proposal.parts[0].skill == proposal.parts[1].skill
+    ok = same or bool(report.compatible)
     info = {"parts": [{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts],
-            "compatible": ok, "report": report_dict(report)}
-    model = compose(pairs, names=[p.role for p in proposal.parts])
+            "compatible": ok, "same_skill": same, "sequenced": any(w is not None for w in warps),
+            "report": report_dict(report)}
+    model = compose(pairs, names=[p.role for p in proposal.parts], warps=warps,
+                    duration=duration)
     schema = composed_schema(proposal, [s.schema for s in skills], "composed")
     skill = Skill("composed", model, schema, [], make_provenance(
         scene="", demonstrator="composition", n_demos=0,

@@ -60,7 +60,7 @@ def placed(world, obj: str, target: str):
 
 
 def _pose_errors(world, observation, labels: list[str]) -> dict[str, dict]:
-    """Perceived minus true position (mm) and yaw (deg, modulo the object's symmetry)."""
+    """Distance (mm) between the perceived and the true position of each bound object."""
     out = {}
     for label in labels:
         if label not in observation:

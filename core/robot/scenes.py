@@ -93,11 +93,11 @@ _LAYOUTS: dict[str, dict] = {
         "sources": ("potted_meat_can",),  # holds pour particles
         "objects": {
             "apple": ((0.38, 0.55, -0.30, -0.05), (-np.pi, np.pi), (0.45, -0.12, 0.0)),
-            "plate": ((0.45, 0.62, 0.05, 0.28), (-np.pi, np.pi), (0.52, 0.17, 0.0)),
+            "plate": ((0.45, 0.62, 0.05, 0.28), (-np.pi, np.pi), (0.55, 0.15, 0.0)),
             # the pour pair keeps the orientations the pour skill is shown in (see _SOURCE)
             "potted_meat_can": ((0.33, 0.50, -0.10, 0.15), (-1.05, -0.55), (0.36, -0.01, -0.785)),
             "cracker_box": ((0.52, 0.68, -0.30, 0.00), (-1.05, -0.55), (0.62, -0.12, -0.785)),
-            "master_chef_can": ((0.30, 0.40, 0.20, 0.32), (-np.pi, np.pi), (0.34, 0.27, 0.0)),
+            "master_chef_can": ((0.30, 0.40, 0.20, 0.32), (-np.pi, np.pi), (0.31, 0.31, 0.0)),
         },
     },
     "ring_station": {
