@@ -96,8 +96,8 @@ def test_gap_insert_and_pose_suites_run_end_to_end(ctx, tmp_path):
     assert gap["trials"] == 2 and gap["served_requests"] == 2
     assert gap["successes"] == sum(r["decision"] == "request_demo"
                                    for r in res["records"]["gap"] if r["needs_demo"])
-    flow = res["extra"]["insert"]["flow"]
-    assert flow[0]["decision"] == "request_demo"
+    steps = [f["step"] for f in res["extra"]["insert"]["flow"]]
+    assert steps[0] == "decision" and "demo_request" in steps
     ins = res["records"]["insert"]
     assert {r["group"] for r in ins} == {"symmetric", "as_perceived", "fig1_flow"}
     assert all(r["config"]["station_yaw_deg"] == 0.0 for r in ins if r["group"] != "fig1_flow")

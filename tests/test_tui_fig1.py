@@ -1,13 +1,13 @@
 """The paper's Fig. 1 flow in the app, with the scripted demonstrator: a command the library
 cannot do -> demonstration request -> scripted demonstrations -> skill learned and reviewed ->
-retried (matched or composed) -> executed in the simulated workcell -> physics-judged outcome."""
+retried (composed with pick_and_place's grasp) -> executed in the simulated workcell ->
+physics-judged outcome."""
 
 from __future__ import annotations
 
 import asyncio
 import time
 
-import pytest
 from test_tui_support import type_line, wait_idle
 
 from clasp_tui.app import AppConfig, make_app
@@ -29,10 +29,6 @@ async def wait_for(pilot, cond, timeout: float) -> None:
         await pilot.pause(0.1)
 
 
-@pytest.mark.slow  # ~45-65 s on 2 cores: four scripted insertions, training, one execution
-@pytest.mark.xfail(reason="needs the whole core: session.py's demo_request event, the scripted "
-                   "demonstrator, training and execution (integration in progress)",
-                   strict=False)
 def test_fig1_flow_with_the_scripted_demonstrator(tmp_path):
     lib = SkillLibrary.init(tmp_path / "lib", empty=False)
     app = make_app(AppConfig(library=lib, scene="ring_station", cursor_blink=False))
@@ -62,7 +58,9 @@ def test_fig1_flow_with_the_scripted_demonstrator(tmp_path):
             assert kinds.index("demo_request") < kinds.index("skill_trained") < \
                 len(kinds) - 1 - kinds[::-1].index("execution")
             final = app.assistant.last_decision
-            assert final.decision in ("match", "compose")
+            assert final.decision == "compose"  # pick_and_place's grasp + the new insert skill
+            assert final.composition["compatible"] is True
+            assert "compatibility" in kinds
             assert app.assistant.last_outcome["success"], app.assistant.last_outcome["reason"]
             assert "succeeded" in app.chat.log_widget.entries[-1][1]
 

@@ -74,6 +74,8 @@ def test_library_screen(snap_compare, tmp_path):
         await pilot.press("f2")
         await pilot.pause(0.2)
         await wait_rows(pilot, 2)
+        await pilot.pause(0.5)  # let the table re-measure its columns (seen truncated under load)
+        await pilot.wait_for_scheduled_animations()
 
     assert snap_compare(_app(tmp_path), terminal_size=SIZE, run_before=run_before)
 

@@ -33,9 +33,6 @@ INSERT_YAWS_DEG = [0.0, 45.0, 90.0, 135.0, 180.0]
 INSERT_REGION = (0.45, 0.58, 0.08, 0.24)
 """Station (x_min, x_max, y_min, y_max) for the insertion configurations (m)."""
 INSERT_COMMAND = "Insert the bearing ring into the measurement station"
-INSERT_GRASP_FROM = "place_2"
-"""The composition's grasp phase comes from the ring pick-and-place skill (same grasp-then-goal
-phase structure as the demonstrated insertion; a pick-only skill's phase does not line up)."""
 GAP_FILE = Path(__file__).with_name("gap_requests.yaml")
 DEFAULT_TRIALS = {"object": 50, "pose": 30, "composition": 16, "gap": 40, "insert": 15}
 """Default size of each suite (object: trials over the 25 cells; pose and insert:
@@ -334,59 +331,65 @@ class GapSuite(Suite):
 
 
 class InsertSuite(Suite):
-    """The Fig. 1 flow, then the composed grasp-and-insert skill across station poses."""
+    """The Fig. 1 flow, then the composed grasp-and-insert skill across station poses.
+
+    The flow is typed into :class:`core.assistant.session.Assistant` with the shipped seed
+    library: the request, "yes", the scripted insertion demonstrations (the ring already in the
+    hand), learning, the retry (a composition) and its execution. The skill it composed is then
+    run on every configuration, with and without the symmetric-frame choice.
+    """
 
     name, index = "insert", 4
 
     def jobs(self, ctx, n):
-        return {**{k: v for k, v in ObjectSuite().jobs(ctx, 25).items()
-                   if k == "pick_bearing_ring"},
-                **{k: v for k, v in CompositionSuite().jobs(ctx, 16).items()
-                   if k in ("place_0", INSERT_GRASP_FROM)},
-                "insert": ctx.job("insert", "insert",
-                                  {"ring": "bearing_ring", "station": "measurement_station"}, 30)}
+        return {}
 
     def prepare(self, ctx, n):
-        from core.assistant.decision import decide
+        from core.evaluation.trials import run_trial
         from core.vlm.reasoner import CompositionPart, CompositionProposal
-        from skill_library.library import renamed
+        from skill_library.library import SkillLibrary, renamed
 
-        flow = []
-        obs = _observe_scene("ring_station")
-        lib = ctx.library("insert_library", ["pick_bearing_ring"], fresh=True)
-        before = decide(INSERT_COMMAND, obs, lib, ctx.reasoner)
-        flow.append({"step": "command", "text": INSERT_COMMAND, **before.to_dict()})
-        if before.decision == "request_demo":
-            flow.append({"step": "answer", "text": "yes",
-                         "demonstrations": ctx.demos, "skill": ctx.trained["insert"]["name"]})
-        lib = ctx.library("insert_library", ["pick_bearing_ring", "insert"])
-        after = decide(INSERT_COMMAND, obs, lib, ctx.reasoner)
-        flow.append({"step": "retry", **after.to_dict()})
-        why = ctx.failed(INSERT_GRASP_FROM, "insert")
-        if why:
-            flow.append({"step": "composition", "text": why})
-            unrun = [self.unrun({"suite": self.name, "group": g, "index": 2 * c + k,
+        root = ctx.work / "flow_library"
+        shutil.rmtree(root, ignore_errors=True)
+        flow_lib = SkillLibrary.init(root)
+        seeds = set(flow_lib.names())
+        chat = run_trial(self.spec(ctx, 0, kind="flow", group="fig1_flow", scene="ring_station",
+                                   library=str(root), lines=[INSERT_COMMAND, "yes"],
+                                   decision="assistant",
+                                   config={"lines": [INSERT_COMMAND, "yes"]}))
+        flow = [{"step": e["kind"], "text": e["message"]} for e in chat.get("events", [])
+                if e["kind"] in ("decision", "demo_request", "skill_added", "compatibility",
+                                 "outcome", "error")]
+        flow_lib = SkillLibrary(root)
+        new = [flow_lib.load(nm) for nm in flow_lib.names() if nm not in seeds]
+        composed = [sk for sk in new if sk.provenance.get("parents")]
+        learned = [sk for sk in new if not sk.provenance.get("parents")]
+        if composed:
+            skill, ok, info = composed[-1], True, {"source": "the Fig. 1 flow's composition",
+                                                   "parents": composed[-1].provenance["parents"]}
+        elif learned and "pick_and_place" in flow_lib:
+            ins = learned[-1]
+            proposal = CompositionProposal(
+                [CompositionPart("pick_and_place", "object", "ring"),
+                 CompositionPart(ins.name, ins.schema.object_order[-1], "station")],
+                {"ring": "bearing_ring", "station": "measurement_station"})
+            ok, info, skill, _ = compose_skills(proposal, flow_lib)
+            info["source"] = "built by the suite (the flow did not compose)"
+        else:
+            why = "the Fig. 1 flow learned no insertion skill: " + chat["reason"]
+            unrun = [self.unrun({"suite": self.name, "group": g, "index": 1 + 2 * c + k,
                                  "seed": ctx.trial_seed(self.index, c),
                                  "config": {"station_yaw_deg": INSERT_YAWS_DEG[c % 5]}}, why)
                      for c in range(n) for k, g in enumerate(("symmetric", "as_perceived"))]
-            return [], unrun, {"flow": flow, "composed_skill": None, "compatible": False,
-                               "report": {}}
-        pick, ins = ctx.trained[INSERT_GRASP_FROM], ctx.trained["insert"]
-        proposal = CompositionProposal(
-            [CompositionPart(pick["name"], pick["frames"][0], "ring"),
-             CompositionPart(ins["name"], ins["frames"][-1], "station")],
-            {"ring": "bearing_ring", "station": "measurement_station"})
-        ok, info, skill, _ = compose_skills(proposal, ctx.library())
-        flow.append({"step": "composition", **info})
+            return [], [chat, *unrun], {"flow": flow, "composed_skill": None,
+                                        "compatible": False, "report": {}}
         name = "composed_grasp_and_insert"
-        decision = "compose" if ok else "compose (incompatible)"
         ctx.library().add(renamed(skill, name), overwrite=True)
-        bindings = {"ring": "bearing_ring", "station": "measurement_station"}
+        roles = skill.schema.object_order
+        bindings = dict(zip(roles, ["bearing_ring", "measurement_station"], strict=True))
+        decision = "compose" if ok else "compose (incompatible)"
         rng = np.random.default_rng(ctx.seed * 10_000 + 4_321)
-        flow_lib = ctx.library("flow_library", ["pick_bearing_ring", "place_0"], fresh=True)
-        specs = [self.spec(ctx, 0, kind="flow", group="fig1_flow", scene="ring_station",
-                           library=str(flow_lib.root), lines=[INSERT_COMMAND, "yes"],
-                           decision="assistant", config={"lines": [INSERT_COMMAND, "yes"]})]
+        specs = []
         for c in range(n):
             x0, x1, y0, y1 = INSERT_REGION
             x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
@@ -396,14 +399,14 @@ class InsertSuite(Suite):
             config = {"configuration": c, "station_x": round(x, 4), "station_y": round(y, 4),
                       "station_yaw_deg": yaw_deg}
             for symmetric in (True, False):
-                specs.append(self.spec(ctx, len(specs), seed=seed, skill=name,
+                specs.append(self.spec(ctx, 1 + len(specs), seed=seed, skill=name,
                                        group="symmetric" if symmetric else "as_perceived",
                                        scene="ring_station", decision=decision,
                                        scene_kwargs={"measurement_station": pinned},
                                        bindings=bindings, perception="truth_raw",
                                        symmetric=symmetric, config=config))
-        return specs, [], {"flow": flow, "composed_skill": name, "compatible": ok,
-                           "report": info}
+        return specs, [chat], {"flow": flow, "composed_skill": name, "compatible": ok,
+                               "report": info}
 
     def summarize(self, records, extra):
         g = summarize(records)

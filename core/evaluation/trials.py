@@ -199,7 +199,7 @@ def train_skill(job: dict) -> dict:
 
 def _train(job: dict, t0: float) -> dict:
     from core.assistant.learn import learn_skill
-    from core.robot.demonstrator import demonstration_set
+    from core.robot.demonstrator import HELD_AT_START, demonstration_set
     from core.vlm.reasoner import make_reasoner
     from skill_library.library import SkillLibrary
 
@@ -213,9 +213,10 @@ def _train(job: dict, t0: float) -> dict:
         skill = learn_skill(recs, lib, make_reasoner("embedded"), name_hint=job["name"],
                             scene=f"scripted:{job['task']}")
     source = skill.provenance.get("schema_source", "reasoner")
-    if len(skill.schema.object_order) != len(job["roles"]):
+    expected = len(job["roles"]) - (job["task"] in HELD_AT_START)  # a held object is no frame
+    if len(skill.schema.object_order) < expected:
         source = (f"task schema (the reasoner's schema had frames "
-                  f"{list(skill.schema.object_order)}, the task has {len(job['roles'])} roles)")
+                  f"{list(skill.schema.object_order)}, the task has {expected} frame roles)")
         skill = _task_skill(lib, skill, recs, job, source)
     return {"name": skill.name, "frames": list(skill.schema.object_order),
             "objects": {r: skill.schema.parameters[r].object for r in skill.schema.object_order},
