@@ -13,6 +13,7 @@ from clasp_tui.widgets.braille import Band, Marker, PlotSpec, Series
 
 __all__ = [
     "OWNER_COLORS",
+    "execution_specs",
     "SERIES_COLORS",
     "fused_specs",
     "marker_letters",
@@ -74,6 +75,28 @@ def path_specs(objects: list[dict], path: np.ndarray | None = None,
         specs.append(PlotSpec(series, markers=markers, xlim=lim[0], ylim=lim[1], title=title,
                               xlabel="x [m]", equal=True))
     return specs[0], specs[1]
+
+
+def execution_specs(objects: list[dict], plan: np.ndarray, trail: np.ndarray | None,
+                    tcp: np.ndarray | None) -> tuple[PlotSpec, PlotSpec]:
+    """Top and side views of a running execution: the planned TCP path (dim), the path the arm
+    has followed so far (bright) and the TCP (``@``) among the objects.
+
+    Parameters
+    ----------
+    objects : list of dict
+        ``{label, position (3,)}`` each.
+    plan : ndarray, shape (T, 3)
+        The skill's trajectory for the current object poses.
+    trail : ndarray, shape (K, 3), optional
+        TCP positions reported so far.
+    tcp : ndarray, shape (3,), optional
+    """
+    specs = path_specs(objects, trail, [plan], tcp)
+    for spec in specs:
+        for series in spec.series:
+            series.label = "executed" if series.label == "recording" else "plan"
+    return specs
 
 
 def _box(xy: np.ndarray, pad: float = 0.05) -> tuple[tuple[float, float], tuple[float, float]]:

@@ -163,3 +163,41 @@ def test_execution_events_drive_the_progress_bar_not_the_log(app):
             assert "failed: ring 3 mm off" in log.plain_text()
 
     asyncio.run(run())
+
+
+def test_execution_with_a_path_shows_the_arm_live(app):
+    """The assistant reports the planned path at the start and the TCP while the arm moves: the
+    chat shows top and side views with the plan, the path so far and the TCP among the objects."""
+    from clasp_tui.widgets.plot import PlotView
+    from core.assistant.events import Event
+
+    plan = [[0.3 + 0.01 * i, -0.2 + 0.01 * i, 0.4 - 0.003 * i] for i in range(40)]
+    objects = [{"label": "apple", "position": [0.45, -0.12, 0.04]},
+               {"label": "plate", "position": [0.55, 0.15, 0.01]}]
+
+    async def run():
+        async with app.run_test(size=SIZE) as pilot:
+            view = app.chat.query_one("#arm-view")
+            assert not view.display
+            app._emit(Event("execution", "executing **pick_and_place** (18 s)",
+                            {"skill": "pick_and_place", "phase": "start", "fraction": 0.0,
+                             "path": plan, "objects": objects}))
+            for k in range(5):
+                app._emit(Event("execution", f"{20 * k}%", {
+                    "skill": "pick_and_place", "phase": "progress", "fraction": 0.2 * k,
+                    "tcp": plan[8 * k]}))
+            await pilot.pause(0.2)
+            assert view.display
+            top = app.chat.query_one("#arm-top", PlotView).spec
+            side = app.chat.query_one("#arm-side", PlotView).spec
+            labels = {s.label: len(s.x) for s in top.series}
+            assert labels == {"plan": 40, "executed": 5}
+            assert [m.char for m in top.markers] == ["A", "P", "@"]
+            tcp = top.markers[-1]
+            assert (tcp.x, tcp.y) == (plan[32][0], plan[32][1])
+            assert side.markers[-1].y == plan[32][2]  # side view: x right, z up
+            await type_line(pilot, "hello", keys=False)  # a new line hides the view
+            await pilot.pause(0.1)
+            assert not view.display
+
+    asyncio.run(run())

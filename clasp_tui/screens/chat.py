@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from rich.markdown import Markdown
 from rich.table import Table
 from rich.text import Text
@@ -10,7 +11,9 @@ from textual.containers import Horizontal
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Input, ProgressBar, RichLog, Static
 
+from clasp_tui.plots import execution_specs
 from clasp_tui.widgets.history import HistoryInput
+from clasp_tui.widgets.plot import PlotView
 from core.assistant.events import Event
 
 __all__ = ["KIND_STYLE", "WELCOME", "ChatScreen", "EventLog"]
@@ -73,6 +76,9 @@ class ChatScreen(Screen):
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False)
         yield EventLog(id="log")
+        with Horizontal(id="arm-view"):
+            yield PlotView(id="arm-top")
+            yield PlotView(id="arm-side")
         with Horizontal(id="progress-row"):
             yield Static("", id="progress-label")
             yield ProgressBar(total=100, show_eta=False, id="progress")
@@ -83,6 +89,10 @@ class ChatScreen(Screen):
 
     def on_mount(self) -> None:
         self.query_one("#progress-row").display = False
+        self.query_one("#arm-view").display = False
+        self._plan: np.ndarray | None = None
+        self._trail: list = []
+        self._arm_objects: list[dict] = []
         self.refresh_status()
         self.log_widget.add("reply", WELCOME)
         self.app.tune_inputs(self)
@@ -105,14 +115,37 @@ class ChatScreen(Screen):
         box.remember(line)
         box.value = ""
         if line.strip():
+            self.query_one("#arm-view").display = False
             self.log_widget.add("you", line)
             self.app.submit(line)
+
+    def _watch_arm(self, data: dict) -> None:
+        """Live top and side views of the arm's TCP during an execution (when reported)."""
+        if data.get("phase") == "start":
+            if not data.get("path"):
+                return
+            self._plan = np.asarray(data["path"], dtype=float).reshape(-1, 3)
+            self._arm_objects = list(data.get("objects", []))
+            self._trail = []
+            self.query_one("#arm-view").display = True
+        elif self._plan is None:
+            return
+        if data.get("tcp") is not None:
+            self._trail.append(data["tcp"])
+        trail = np.asarray(self._trail, dtype=float).reshape(-1, 3) if self._trail else None
+        tcp = trail[-1] if trail is not None else None
+        top, side = execution_specs(self._arm_objects, self._plan, trail, tcp)
+        self.query_one("#arm-top", PlotView).spec = top
+        self.query_one("#arm-side", PlotView).spec = side
+        if data.get("phase") == "end":
+            self._plan = None
 
     def show_event(self, ev: Event) -> None:
         """Render one assistant event (execution progress drives the bar instead of the log)."""
         if ev.kind == "execution":
             row, bar = self.query_one("#progress-row"), self.query_one(ProgressBar)
             phase = ev.data.get("phase")
+            self._watch_arm(ev.data)
             if phase == "start":
                 row.display = True
                 self.query_one("#progress-label", Static).update(

@@ -258,15 +258,20 @@ class Assistant:
         obs = self.last_observation or self.observe()
         world = self.ensure_world()
         traj = self.trajectory(skill, bindings, obs)
+        step = max(1, len(traj.position) // 100)
         self.emit("execution", f"executing **{skill.name}** ({traj.duration:.1f} s)",
-                  skill=skill.name, phase="start", fraction=0.0, bindings=bindings)
+                  skill=skill.name, phase="start", fraction=0.0, bindings=bindings,
+                  path=np.round(traj.position[::step], 4).tolist(),
+                  objects=[{"label": o.label, "position": o.position.round(4).tolist()}
+                           for o in obs.objects])
         last = [0.0]
 
-        def progress(f: float) -> None:
-            if f - last[0] >= 0.1 or f >= 1.0:
+        def progress(f: float) -> None:  # called from the control loop: report the TCP too
+            if f - last[0] >= 0.02 or f >= 1.0:
                 last[0] = f
+                tcp = world.arm.tcp_pose()[0]
                 self.emit("execution", f"{skill.name}: {100 * f:.0f}%", skill=skill.name,
-                          phase="progress", fraction=float(f))
+                          phase="progress", fraction=float(f), tcp=np.round(tcp, 4).tolist())
 
         t0 = time.perf_counter()
         result = execute_trajectory(world, traj.phase * traj.duration, traj.position,

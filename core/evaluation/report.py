@@ -70,6 +70,7 @@ def results_json(result: dict) -> dict:
         ins = recs["insert"]
         out["insert"] = {**s["insert"], "flow": extra["insert"]["flow"],
                          "composed_skill": extra["insert"]["composed_skill"],
+                         "composition": extra["insert"].get("report"),
                          "records": [r for r in ins if r["group"] == "symmetric"],
                          "without_symmetry": {**s["insert_as_perceived"], "records": [
                              r for r in ins if r["group"] == "as_perceived"]}}
