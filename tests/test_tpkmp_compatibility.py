@@ -29,7 +29,7 @@ def test_complementary_variances_are_compatible():
     assert rep.compatible and bool(rep)
     owners = [r.owner for r in rep.regions]
     assert owners[0] == "a" and owners[-1] == "b" and "conflict" not in owners
-    assert set(owners) <= {"a", "b", "none"}
+    assert owners in (["a", "b"], ["a", "transit", "b"])  # the crossing is a hand-over
     assert rep.fraction("a") == pytest.approx(0.5, abs=0.08)
     assert rep.fraction("b") == pytest.approx(0.5, abs=0.08)
     assert rep.regions[0].start == 0.0 and rep.regions[-1].end == 1.0
@@ -101,3 +101,27 @@ def test_too_much_undominated_phase_is_rejected():
     rep = compatibility(a, b)
     assert rep.fraction("none") > 0.3 and not rep.compatible and "no KMP dominates" in rep.reason
     assert compatibility(a, b, max_none=0.5).compatible
+
+
+def test_transit_runs_are_short_loose_or_hand_over_stretches_only():
+    """Leaving the start pose (both loose) and a short hand-over are transit; the same
+    disagreement inside a governed stretch, or a long undominated stretch, is judged as usual."""
+    std_a = np.full((60, 7), 0.002)
+    std_b = np.full((60, 7), 0.002)
+    early, late = S < 0.08, S > 0.5
+    std_a[early, 0], std_b[early, 0] = 0.05, 0.08   # both loose at the start; a wins x
+    std_a[early, 2], std_b[early, 2] = 0.05, 0.02   # ... and b wins z: a conflict
+    std_a[~early & ~late, :] = 0.002                # a governs the middle
+    std_b[~early & ~late, :] = 0.08
+    std_a[late, :], std_b[late, :] = 0.08, 0.002    # b governs the end
+    rep = compatibility(kmp_with_std(std_a), kmp_with_std(std_b))
+    assert rep.compatible, rep.reason
+    assert rep.owner[0] == "transit" and rep.fraction("conflict") == 0.0
+    assert not compatibility(kmp_with_std(std_a), kmp_with_std(std_b), max_transit=0).compatible
+    # the same start conflict lasting 40 % of the phase is too long to be a transit
+    long_a, long_b = std_a.copy(), std_b.copy()
+    first = S < 0.4
+    long_a[first, 0], long_b[first, 0] = 0.05, 0.08
+    long_a[first, 2], long_b[first, 2] = 0.05, 0.02
+    long_a[first, 1:2], long_b[first, 1:2] = 0.05, 0.05
+    assert not compatibility(kmp_with_std(long_a), kmp_with_std(long_b)).compatible

@@ -101,7 +101,7 @@ def report_dict(report) -> dict:
     return {
         "compatible": bool(report.compatible),
         "reason": report.reason,
-        "worst_margin": float(report.worst_margin),
+        "worst_margin": float(report.worst_margin) if np.isfinite(report.worst_margin) else None,
         "tau": float(report.tau),
         "dims": [int(d) for d in report.dims],
         "regions": [{"start": r.start, "end": r.end, "owner": r.owner} for r in report.regions],

@@ -344,12 +344,25 @@ def judge(world, skill: Skill, bindings: dict[str, str], result) -> dict:
     elif goal == "pour":
         c = checks.poured(world, first, last)
     elif goal == "insert":
-        held = bindings.get(roles[0]) if len(set(roles)) > 1 else None
-        c = checks.inserted(world, held or first, last)
+        held = bindings.get(roles[0]) if len(set(roles)) > 1 else _held_part(world, last)
+        c = checks.inserted(world, held, last)
     else:
         c = checks.grasped(world, first)
     return {"success": bool(c.ok), "reason": c.reason, "goal": goal,
             "checks": {goal: {"ok": bool(c.ok), "reason": c.reason}}}
+
+
+def _held_part(world, station: str) -> str:
+    """For a skill that starts with the part in the hand: the ring-shaped object nearest the
+    station (the part it was to insert)."""
+    from core.robot.objects import model_for
+
+    rings = [o for o in world.objects_truth() if model_for(o["label"]).shape == "ring"]
+    if not rings:
+        raise ValueError("no ring-shaped object in the scene to check the insertion of")
+    target = np.asarray(world.object_pose(station)[0])
+    return min(rings, key=lambda o: float(np.linalg.norm(np.asarray(o["position"]) - target)))[
+        "label"]
 
 
 def _verdict_line(comp: dict) -> str:

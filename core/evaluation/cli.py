@@ -31,6 +31,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="scripted demonstrations per skill (default 4, as the paper)")
     ap.add_argument("--work", default=str(Path(platformdirs.user_cache_dir("clasp")) / "eval"),
                     help="working directory for the trained skills (reused across runs)")
+    ap.add_argument("--pour", nargs=2, metavar=("SOURCE", "TARGET"),
+                    default=["cracker_box", "master_chef_can"],
+                    help="the pose suite's pour pair (default: the paper's cracker_box "
+                         "master_chef_can)")
     ap.add_argument("--resume", action="store_true",
                     help="reuse the finished trials of an interrupted run with the same seed")
     ap.add_argument("--no-run", action="store_true",
@@ -49,7 +53,8 @@ def eval_main(argv: list[str] | None = None) -> int:
     names = list(SUITES) if args.name == "paper" else [args.name]
     work = Path(args.work).expanduser() / f"seed{args.seed}_demos{args.demos}"
     work.mkdir(parents=True, exist_ok=True)
-    ctx = Context(work=work, seed=args.seed, demos=args.demos)
+    ctx = Context(work=work, seed=args.seed, demos=args.demos,
+                  pour={"source": args.pour[0], "target": args.pour[1]})
     checkpoint = work / f"{args.name}_records.jsonl"
     done = []
     if args.resume and checkpoint.exists():

@@ -14,7 +14,7 @@ import numpy as np
 
 from core.evaluation import figures
 from core.evaluation.records import PAPER, rate
-from core.evaluation.suites import INSERT_COMMAND, OBJECT_SET, POUR
+from core.evaluation.suites import INSERT_COMMAND, OBJECT_SET
 
 __all__ = ["machine_info", "results_json", "write_report"]
 
@@ -105,6 +105,7 @@ def write_report(result: dict, name: str, out: str | Path, ctx, partial: str = "
     out.mkdir(parents=True, exist_ok=True)
     doc = results_json(result)
     meta = {**machine_info(), "suite": name, "seed": ctx.seed, "demonstrations": ctx.demos,
+            "pour_pair": ctx.pour,
             "partial": partial or None, "trials_started": run,
             "training": {k: {"skill": v["name"], "frames": v["frames"], "objects": v["objects"],
                              "wall_time": v["wall_time"]} for k, v in result["training"].items()}}
@@ -143,7 +144,7 @@ def _figures(result: dict, name: str, fig_dir: Path, ctx) -> dict[str, Path]:
                   "vision, 2 cameras": "vision_2cam"}
         figs["pose"] = figures.pose_scatter(
             {t: [r for r in recs["pose"] if r["group"] == g] for t, g in groups.items()},
-            POUR["source"], fig_dir / f"{name}_pose_scatter.png", other=POUR["target"])
+            ctx.pour["source"], fig_dir / f"{name}_pose_scatter.png", other=ctx.pour["target"])
     if "insert" in s and result["extra"].get("insert", {}).get("composed_skill"):
         figs.update(_insert_figures(result["extra"]["insert"], name, fig_dir, ctx))
     return figs
@@ -185,6 +186,8 @@ def _markdown(doc: dict, meta: dict, figs: dict[str, Path], name: str) -> str:
     lines += [f"- date: {meta['date']}", f"- commit: `{meta['commit']}`",
               f"- machine: {meta['platform']}, {meta['cpu_count']} CPUs ({meta['processor']}), "
               f"Python {meta['python']}",
+              f"- pose suite's pour pair: {meta['pour_pair']['source']} -> "
+              f"{meta['pour_pair']['target']}",
               f"- seed {meta['seed']}, {meta['demonstrations']} scripted demonstrations per skill; "
               "success judged only by the physics checks (`core.robot.checks`)", "",
               "## Summary next to the paper (real robot)", "",

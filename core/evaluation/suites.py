@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from core.evaluation.compose import compose_skills, finite
 from core.evaluation.records import summarize, summarize_gap
 
 __all__ = ["SUITES", "Context", "Suite", "run_suite"]
@@ -52,6 +53,8 @@ class Context:
         Base seed: demonstrations and test scenes derive their seeds from it.
     demos : int
         Scripted demonstrations per skill (the paper: 4).
+    pour : dict
+        The pose suite's pour pair, ``{"source", "target"}`` (default :data:`POUR`).
     trained : dict
         Job key -> result of :func:`core.evaluation.trials.train_skill`.
     """
@@ -59,6 +62,7 @@ class Context:
     work: Path
     seed: int = 0
     demos: int = 4
+    pour: dict = field(default_factory=lambda: dict(POUR))
     trained: dict = field(default_factory=dict)
     _reasoner: object = None
     _installed: set = field(default_factory=set)
@@ -194,23 +198,23 @@ class PoseSuite(Suite):
     name, index = "pose", 1
 
     def jobs(self, ctx, n):
-        return {"pour": ctx.job("pour", "pick_and_pour", dict(POUR), 10)}
+        return {_pour_key(ctx): ctx.job(_pour_key(ctx), "pick_and_pour", dict(ctx.pour), 10)}
 
     def prepare(self, ctx, n):
         from core.robot.scenes import make_scene
 
-        t = ctx.trained["pour"]
-        why = ctx.failed("pour")
+        t = ctx.trained[_pour_key(ctx)]
+        why = ctx.failed(_pour_key(ctx))
         bindings = dict(zip(t["frames"] or ["source", "target"],
-                            [POUR["source"], POUR["target"]], strict=True))
+                            [ctx.pour["source"], ctx.pour["target"]], strict=True))
         specs = []
         for c in range(n):
             seed = ctx.trial_seed(self.index, c)
-            config = {"configuration": c, **_pose_config(make_scene("pick_pour", seed, **POUR))}
+            config = {"configuration": c, **_pose_config(make_scene("pick_pour", seed, **ctx.pour))}
             for mode, cams in POSE_MODES:
                 group = mode if mode == "manual" else f"vision_{cams}cam"
                 specs.append(self.spec(ctx, len(specs), seed=seed, group=group, skill=t["name"],
-                                       scene="pick_pour", scene_kwargs=dict(POUR),
+                                       scene="pick_pour", scene_kwargs=dict(ctx.pour),
                                        bindings=bindings, perception=mode, cameras=cams,
                                        config=config))
         if why:
@@ -267,7 +271,7 @@ class CompositionSuite(Suite):
             group = f"{pick}->{place}"
             config = {"grasp_from": a["name"], "place_from": b["name"], "pick": pick,
                       "place": place, "compatible": ok,
-                      "worst_margin": _num(report.worst_margin),
+                      "worst_margin": finite(report.worst_margin),
                       **_pose_config(make_scene("pick_place", seed, pick=pick, place=place))}
             reports[group] = info
             name = f"composed_{pick}_{place}"
@@ -296,7 +300,7 @@ class GapSuite(Suite):
 
     def jobs(self, ctx, n):
         place = CompositionSuite().jobs(ctx, 1)
-        return {**place, **PoseSuite().jobs(ctx, 1)}
+        return {**place, "pour": ctx.job("pour", "pick_and_pour", dict(POUR), 10)}
 
     def prepare(self, ctx, n):
         from core.assistant.decision import decide
@@ -429,49 +433,9 @@ class InsertSuite(Suite):
                                         "by_yaw": by_yaw["as_perceived"]}}
 
 
-def compose_skills(proposal, library) -> tuple[bool, dict, object, object]:
-    """Check a two-part composition and build the composed skill, whatever the verdict.
-
-    The rules of :func:`core.assistant.decision.try_composition` (a part demonstrated with the
-    object already in the hand is sequenced after the other's grasp; two parts of one skill need
-    no check), except that the skill is also built when the check fails: the suites execute
-    every composition and record the verdict beside the physics outcome.
-
-    Returns
-    -------
-    (compatible, info, Skill, CompatibilityReport)
-    """
-    from core.assistant.decision import composed_schema, sequence_warps
-    from core.tpkmp import compatibility, compose, retime
-    from skill_library.skill import Skill, make_provenance
-
-    skills = [library.load(p.skill) for p in proposal.parts]
-    warps, duration = sequence_warps(skills, proposal)
-    pairs = [(s.model, p.frame_role) for s, p in zip(skills, proposal.parts, strict=True)]
-    local = [m.local(f) if w is None else retime(m.local(f), *w)
-             for (m, f), w in zip(pairs, warps, strict=True)]
-    report = compatibility(local[0], local[1])
-    same = proposal.parts[0].skill == proposal.parts[1].skill
-    ok = same or bool(report.compatible)
-    info = {"parts": [{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts],
-            "compatible": ok, "same_skill": same, "sequenced": any(w is not None for w in warps),
-            "report": report_dict(report)}
-    model = compose(pairs, names=[p.role for p in proposal.parts], warps=warps,
-                    duration=duration)
-    schema = composed_schema(proposal, [s.schema for s in skills], "composed")
-    skill = Skill("composed", model, schema, [], make_provenance(
-        scene="", demonstrator="composition", n_demos=0,
-        parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
-    return ok, info, skill, report
-
-
-def report_dict(report) -> dict:
-    """The JSON-able essentials of a compatibility report."""
-    return {"compatible": bool(report.compatible), "reason": report.reason,
-            "worst_margin": _num(report.worst_margin), "tau": report.tau,
-            "regions": [[round(r.start, 4), round(r.end, 4), r.owner] for r in report.regions],
-            "fractions": {o: round(report.fraction(o), 4) for o in ("a", "b", "none",
-                                                                    "conflict")}}
+def _pour_key(ctx: Context) -> str:
+    """Training job of the pour skill: ``pour`` for the paper's pair, else named by the pair."""
+    return "pour" if ctx.pour == POUR else f"pour_{ctx.pour['source']}_{ctx.pour['target']}"
 
 
 def _observe_scene(name: str):
@@ -483,11 +447,6 @@ def _observe_scene(name: str):
     with World(seed=0) as world:
         world.load_scene(make_scene(name))
         return Perception(mode="truth").observe(world=world)
-
-
-def _num(x) -> float | None:
-    x = float(x)
-    return None if math.isnan(x) else round(x, 5)
 
 
 SUITES: dict[str, Suite] = {s.name: s for s in (ObjectSuite(), PoseSuite(), CompositionSuite(),

@@ -13,9 +13,11 @@ Rules (per phase sample ``s`` and compared dimension ``d``, ``sd`` = predicted s
   loose (some position std above ``transit_level``, default 1 cm) is the arm travelling between
   the places where a frame governs (leaving the home pose each skill starts from, which no frame
   explains, or handing over from one part to the next); the fused motion there blends two loose
-  predictions and changes nothing either skill was taught. A run of at most ``max_transit`` of
-  the phase (default 15 %) is labelled ``transit`` and counts neither as conflict nor as
-  undominated; a longer run is judged as usual (``max_transit=0`` is the plain rule).
+  predictions and changes nothing either skill was taught. So is a hand-over: an undominated run
+  between a region of one KMP and a region of the other, where the per-dimension std curves
+  cross at slightly different phases. A run of at most ``max_transit`` of the phase (default
+  15 %) is labelled ``transit`` and counts neither as conflict nor as undominated; a longer run
+  is judged as usual (``max_transit=0`` is the plain rule).
 * The worst margin is the minimum over dominated samples of (the smallest std difference among the
   dimensions the owner wins) minus ``tau``; NaN when no sample is dominated.
 
@@ -149,11 +151,11 @@ def compatibility(
     owner[any_a & ~any_b] = "a"
     owner[any_b & ~any_a] = "b"
     owner[any_a & any_b] = "conflict"
-    owner = owner.astype(str)
+    owner = owner.astype("<U8")  # room for "conflict" and "transit"
     pos = [k for k, d in enumerate(dims) if d < 3]
-    if pos and max_transit > 0:
-        loose = (sd_a[:, pos].max(axis=1) > transit_level) & \
-            (sd_b[:, pos].max(axis=1) > transit_level)
+    if max_transit > 0:
+        loose = np.zeros(len(phase), bool) if not pos else \
+            (sd_a[:, pos].max(axis=1) > transit_level) & (sd_b[:, pos].max(axis=1) > transit_level)
         candidate = np.isin(owner, ("none", "conflict")) & loose
         i = 0
         while i < len(phase):
@@ -164,6 +166,20 @@ def compatibility(
             while j < len(phase) and candidate[j]:
                 j += 1
             if j - i <= max_transit * len(phase):
+                owner[i:j] = "transit"
+            i = j
+        # a hand-over: a short undominated run between a region of one KMP and one of the
+        # other (the per-dimension std curves cross at slightly different phases)
+        i = 0
+        while i < len(phase):
+            if owner[i] not in ("none", "conflict"):
+                i += 1
+                continue
+            j = i
+            while j < len(phase) and owner[j] in ("none", "conflict", "transit"):
+                j += 1
+            before, after = (owner[i - 1] if i else ""), (owner[j] if j < len(phase) else "")
+            if {before, after} == {"a", "b"} and j - i <= max_transit * len(phase):
                 owner[i:j] = "transit"
             i = j
 
