@@ -172,7 +172,7 @@ def compatibility(
         # other (the per-dimension std curves cross at slightly different phases)
         i = 0
         while i < len(phase):
-            if owner[i] not in ("none", "conflict"):
+            if owner[i] not in ("none", "conflict", "transit"):
                 i += 1
                 continue
             j = i
