@@ -7,6 +7,7 @@ import numpy as np
 from core.perception.types import DetectedObject, Observation
 from core.robot.objects import model_for
 from core.tpkmp import Frame
+from core.tpkmp.poses import quat_multiply
 
 __all__ = ["frame_of", "frames_for", "recording_frames", "symmetry_yaws"]
 
@@ -22,17 +23,6 @@ def symmetry_yaws(label: str) -> list[float]:
 
 def _yaw_quat(yaw: float) -> np.ndarray:
     return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
 
 
 def _canonical(label: str, quaternion: np.ndarray) -> np.ndarray:
@@ -63,7 +53,7 @@ def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0) -> F
     if reference_yaw is not None:
         best, best_d = q, np.inf
         for off in symmetry_yaws(label):
-            cand = _qmul(_yaw_quat(off), q)
+            cand = quat_multiply(_yaw_quat(off), q)
             yaw = 2 * np.arctan2(cand[2], cand[3])
             d = abs(np.angle(np.exp(1j * (yaw - reference_yaw))))
             if d < best_d - 1e-9:

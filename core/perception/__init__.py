@@ -2,34 +2,40 @@
 
 Entry point: :class:`Perception` (``mode="vision" | "manual" | "truth"``, ``cameras=1 | 2``) and its
 :meth:`Perception.observe`, which returns an :class:`Observation`.
+
+The observation types are imported eagerly (they are light); everything that needs pybullet or
+OpenCV is imported on first use, so ``from core.perception.types import Observation`` (used by the
+schema, the library and the CLI) does not load the renderer.
 """
 
-from core.perception.cameras import (
-    Camera,
-    RGBDImage,
-    back_project,
-    default_cameras,
-    depth_buffer_to_metres,
-)
-from core.perception.manual import SceneFileError, load_scene_file, objects_from_dicts
-from core.perception.perception import MODES, Perception, canonical_quaternion
-from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject, Observation
-from core.perception.vision import detect
+from __future__ import annotations
 
-__all__ = [
-    "CONFIDENCE_THRESHOLD",
-    "MODES",
-    "Camera",
-    "DetectedObject",
-    "Observation",
-    "Perception",
-    "RGBDImage",
-    "SceneFileError",
-    "back_project",
-    "canonical_quaternion",
-    "default_cameras",
-    "depth_buffer_to_metres",
-    "detect",
-    "load_scene_file",
-    "objects_from_dicts",
-]
+import importlib
+
+from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject, Observation
+
+_LAZY = {
+    "Camera": "core.perception.cameras",
+    "RGBDImage": "core.perception.cameras",
+    "back_project": "core.perception.cameras",
+    "default_cameras": "core.perception.cameras",
+    "depth_buffer_to_metres": "core.perception.cameras",
+    "SceneFileError": "core.perception.manual",
+    "load_scene_file": "core.perception.manual",
+    "objects_from_dicts": "core.perception.manual",
+    "MODES": "core.perception.perception",
+    "Perception": "core.perception.perception",
+    "canonical_quaternion": "core.perception.perception",
+    "detect": "core.perception.vision",
+}
+
+__all__ = ["CONFIDENCE_THRESHOLD", "DetectedObject", "Observation", *sorted(_LAZY)]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'core.perception' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
