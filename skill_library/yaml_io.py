@@ -64,7 +64,7 @@ def dump_yaml(data: Any) -> str:
 def parse_yaml(text: str, file: str | os.PathLike) -> Any:
     """Safe-load ``text``; a syntax error becomes a :class:`LibraryError` naming ``file``."""
     try:
-        return yaml.load(text, Loader=_Loader)
+        return yaml.load(text, Loader=_Loader)  # = yaml.safe_load, libyaml's C loader if present
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -22,17 +22,22 @@ async def settle(pilot, seconds: float) -> None:
         await pilot.pause(0.05)
 
 
+async def open_teach(pilot, app) -> None:
+    """F4, then wait until the demonstration screen has its teaching session."""
+    await pilot.press("f4")
+    for _ in range(100):
+        await pilot.pause(0.05)
+        if isinstance(app.screen, DemoScreen) and app.screen.session is not None:
+            return
+
+
 def test_teleop_moves_the_hand_records_and_discards(tmp_path):
     lib = SkillLibrary.init(tmp_path / "lib", empty=False)
     app = make_app(AppConfig(library=lib, cursor_blink=False))
 
     async def run():
         async with app.run_test(size=SIZE) as pilot:
-            await pilot.press("f4")
-            for _ in range(100):
-                await pilot.pause(0.05)
-                if isinstance(app.screen, DemoScreen) and app.screen.session is not None:
-                    break
+            await open_teach(pilot, app)
             screen = app.screen
             s = screen.session
             legend = str(screen.query_one("#legend").render())
@@ -125,11 +130,7 @@ def test_accept_trains_reviews_and_saves_the_kept_demonstrations(tmp_path):
 
     async def run():
         async with app.run_test(size=SIZE) as pilot:
-            await pilot.press("f4")
-            for _ in range(100):
-                await pilot.pause(0.05)
-                if isinstance(app.screen, DemoScreen) and app.screen.session is not None:
-                    break
+            await open_teach(pilot, app)
             screen = app.screen
             screen.session.accepted.extend(recordings)
             await pilot.press("f5")
