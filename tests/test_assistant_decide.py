@@ -54,6 +54,9 @@ def test_seed_library_ships_both_skills(library):
      {"object": "apple", "target": "plate"}),
     ("pour the meat can into the cracker box", "match", "pick_and_pour",
      {"source": "potted_meat_can", "target": "cracker_box"}),
+    # no verb table knows "pop": the embeddings lean to insert, but a plate has no shaft
+    ("pop the apple onto the plate", "match", "pick_and_place",
+     {"object": "apple", "target": "plate"}),
     ("what can you do?", "reply", None, {}),
     ("put the banana on the plate", "clarify", None, {}),
     ("wipe the plate", "request_demo", None, {}),

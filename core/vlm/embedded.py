@@ -178,8 +178,11 @@ class EmbeddedReasoner:
                 seq.remove("place")  # "put it ... and pour": the goal is the later phase
             return seq, seq[-1], 0.9, f"verbs {', '.join(p.verbs)}"
         scores = self.action_scores(masked)
-        best = max(scores, key=scores.get)
-        return _GOAL_PHASES.get(best, [best]), best, scores[best], "embedding prototypes"
+        ranked = sorted(scores, key=scores.get, reverse=True)
+        best = next((a for a in ranked if _affords(a, p)), ranked[0])
+        how = "embedding prototypes" + ("" if best == ranked[0] else
+                                        f" ({ranked[0]} does not fit the target)")
+        return _GOAL_PHASES.get(best, [best]), best, scores[best], how
 
     def _match(self, command: str, obs: Observation, skills: list[SkillSchema]) -> MatchResult:
         labels = obs.labels()
@@ -374,6 +377,19 @@ class EmbeddedReasoner:
 
 
 # ---------------------------------------------------------------------- helpers
+def _affords(action: str, p: Parse) -> bool:
+    """Whether the command's target can take ``action`` (object affordances from the catalogue):
+    an insertion needs a shaft (the station), a pour an open container. Used only to choose
+    between embedding prototypes, so "pop the apple onto the plate" is a place, not an insert."""
+    targets = [c for m in p.mentions if m.hint == "target" for c in m.candidates]
+    if not targets or action not in ("insert", "pour"):
+        return True
+    models = [OBJECTS.get(base_label(t)) for t in targets]
+    if action == "insert":
+        return any(m is not None and m.shape == "station" for m in models)
+    return any(m is not None and m.container for m in models)
+
+
 def demo_request(command: str, missing: str) -> DemoRequest:
     """A :class:`DemoRequest` naming the missing capability in the gerund."""
     parts = [_GERUND.get(m, f"{m}ing" if m.isalpha() else m) for m in missing.split("+")]
