@@ -56,8 +56,11 @@ class Decision:
 
 
 def composed_schema(proposal: CompositionProposal, sources: list[SkillSchema],
-                    name: str) -> SkillSchema:
-    """The schema of a composition: each part contributes its primitives of the chosen frame."""
+                    name: str | None = None) -> SkillSchema:
+    """The schema of a composition: each part contributes its primitives of the chosen frame.
+
+    ``name`` defaults to the primitives joined in order, e.g. ``grasp_and_insert``.
+    """
     prims, params, order = [], {}, []
     preconditions, postconditions = list(sources[0].preconditions), list(sources[-1].postconditions)
     for part, src in zip(proposal.parts, sources, strict=True):
@@ -70,6 +73,8 @@ def composed_schema(proposal: CompositionProposal, sources: list[SkillSchema],
                              "object": proposal.bindings.get(part.role, par.object)}
         order.append(part.role)
     names = " then ".join(p["name"] for p in prims)
+    if name is None:
+        name = "_and_".join(dict.fromkeys(p["name"] for p in prims)) or "composed"
     example = ", ".join(f"{r}={params[r]['object']}" for r in order)
     return SkillSchema.from_dict({
         "skill_name": name,
@@ -85,15 +90,6 @@ def composed_schema(proposal: CompositionProposal, sources: list[SkillSchema],
         "action": "composed",
         "verbs": sorted({v for s in sources for v in s.verbs}),
     })
-
-
-def _composed_name(proposal: CompositionProposal, sources: list[SkillSchema]) -> str:
-    phases = []
-    for part, src in zip(proposal.parts, sources, strict=True):
-        for p in src.primitive_skills:
-            if p.frame_role == part.frame_role and p.name not in phases:
-                phases.append(p.name)
-    return "_and_".join(phases) or "composed"
 
 
 def report_dict(report) -> dict:
@@ -144,6 +140,25 @@ def sequence_warps(skills: list[Skill], proposal: CompositionProposal) -> tuple[
             ([0.0, c, 1.0], [0.0, 0.0, 1.0], (0.0, c))], t_a + t_b
 
 
+def composition_locals(skills: list[Skill], proposal: CompositionProposal,
+                       warps: list) -> list[KMP]:
+    """The local KMP of each part, retimed as it will execute (see :func:`sequence_warps`)."""
+    locals_ = [s.model.local(p.frame_role) for s, p in zip(skills, proposal.parts, strict=True)]
+    return [k if w is None else retime(k, *w) for k, w in zip(locals_, warps, strict=True)]
+
+
+def build_composed(skills: list[Skill], proposal: CompositionProposal, warps: list,
+                   duration: float, name: str | None = None) -> Skill:
+    """The composed skill (model, schema, provenance naming its parts); nothing is checked."""
+    model = compose([(s.model, p.frame_role) for s, p in zip(skills, proposal.parts,
+                                                            strict=True)],
+                    names=[p.role for p in proposal.parts], warps=warps, duration=duration)
+    schema = composed_schema(proposal, [s.schema for s in skills], name)
+    return Skill(schema.skill_name, model, schema, [], make_provenance(
+        scene="", demonstrator="composition", n_demos=0,
+        parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
+
+
 def try_composition(proposal: CompositionProposal, library: SkillLibrary,
                     tau: float = 0.01) -> tuple[bool, dict, Skill | None, object]:
     """Check the mathematical compatibility of a proposal and build the composed skill.
@@ -154,8 +169,7 @@ def try_composition(proposal: CompositionProposal, library: SkillLibrary,
     """
     skills = [library.load(p.skill) for p in proposal.parts]
     warps, duration = sequence_warps(skills, proposal)
-    locals_ = [s.model.local(p.frame_role) for s, p in zip(skills, proposal.parts, strict=True)]
-    locals_ = [k if w is None else retime(k, *w) for k, w in zip(locals_, warps, strict=True)]
+    locals_ = composition_locals(skills, proposal, warps)
     pairs = [(i, j) for i in range(len(skills)) for j in range(i + 1, len(skills))
              if proposal.parts[i].skill != proposal.parts[j].skill]
     if not pairs:
@@ -174,16 +188,7 @@ def try_composition(proposal: CompositionProposal, library: SkillLibrary,
                        "reason": r.reason} for a, b, r in reports]}
     if not ok:
         return False, info, None, report
-    model = compose([(s.model, p.frame_role) for s, p in zip(skills, proposal.parts,
-                                                            strict=True)],
-                    names=[p.role for p in proposal.parts], warps=warps, duration=duration)
-    sources = [s.schema for s in skills]
-    skill_name = _composed_name(proposal, sources)
-    schema = composed_schema(proposal, sources, skill_name)
-    skill = Skill(skill_name, model, schema, [], make_provenance(
-        scene="", demonstrator="composition", n_demos=0,
-        parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
-    return True, info, skill, report
+    return True, info, build_composed(skills, proposal, warps, duration), report
 
 
 def decide(command: str, observation: Observation, library: SkillLibrary,

@@ -81,10 +81,9 @@ class Assistant:
 
     # ------------------------------------------------------------------ events
     def emit(self, kind: str, message: str, /, **data) -> Event:
+        """Record an event and pass it to the sink."""
         ev = Event(kind, message, data)
-        self.events.append(ev)
-        if self._sink is not None:
-            self._sink(ev)
+        self._emit_event(ev)
         return ev
 
     def _emit_event(self, ev: Event) -> None:

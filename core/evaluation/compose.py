@@ -19,28 +19,19 @@ def compose_skills(proposal, library) -> tuple[bool, dict, object, object]:
     -------
     (compatible, info, Skill, CompatibilityReport)
     """
-    from core.assistant.decision import composed_schema, sequence_warps
-    from core.tpkmp import compatibility, compose, retime
-    from skill_library.skill import Skill, make_provenance
+    from core.assistant.decision import build_composed, composition_locals, sequence_warps
+    from core.tpkmp import compatibility
 
     skills = [library.load(p.skill) for p in proposal.parts]
     warps, duration = sequence_warps(skills, proposal)
-    pairs = [(s.model, p.frame_role) for s, p in zip(skills, proposal.parts, strict=True)]
-    local = [m.local(f) if w is None else retime(m.local(f), *w)
-             for (m, f), w in zip(pairs, warps, strict=True)]
+    local = composition_locals(skills, proposal, warps)
     report = compatibility(local[0], local[1])
     same = proposal.parts[0].skill == proposal.parts[1].skill
     ok = same or bool(report.compatible)
     info = {"parts": [{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts],
             "compatible": ok, "same_skill": same, "sequenced": any(w is not None for w in warps),
             "report": report_dict(report)}
-    model = compose(pairs, names=[p.role for p in proposal.parts], warps=warps,
-                    duration=duration)
-    schema = composed_schema(proposal, [s.schema for s in skills], "composed")
-    skill = Skill("composed", model, schema, [], make_provenance(
-        scene="", demonstrator="composition", n_demos=0,
-        parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
-    return ok, info, skill, report
+    return ok, info, build_composed(skills, proposal, warps, duration, "composed"), report
 
 
 def report_dict(report) -> dict:
@@ -48,8 +39,8 @@ def report_dict(report) -> dict:
     return {"compatible": bool(report.compatible), "reason": report.reason,
             "worst_margin": finite(report.worst_margin), "tau": report.tau,
             "regions": [[round(r.start, 4), round(r.end, 4), r.owner] for r in report.regions],
-            "fractions": {o: round(report.fraction(o), 4) for o in ("a", "b", "none",
-                                                                    "conflict")}}
+            "fractions": {o: round(report.fraction(o), 4)
+                          for o in ("a", "b", "none", "conflict", "transit")}}
 
 
 def finite(x) -> float | None:
