@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.assistant.frames import frames_for, recording_frames
+from core.assistant.frames import skill_frames, skill_recording_frames
 from core.perception.types import DetectedObject, Observation
 from core.tpkmp import KMP, TPKMP, compatibility
 from core.vlm.schema import SkillSchema
@@ -130,7 +130,7 @@ def compat_from_decision(decision, objects: list[dict] | None = None) -> CompatD
     skill = getattr(decision, "composed", None)
     if skill is not None and objects and decision.bindings:
         try:
-            frames = frames_for(observation_from_dicts(objects), decision.bindings)
+            frames = skill_frames(skill, observation_from_dicts(objects), decision.bindings)
             _add_fused(data, skill.model, frames, tuple(skill.model.frame_names[:2]))
         except (KeyError, ValueError):
             pass  # an object left the view: the std plot still stands
@@ -157,9 +157,9 @@ def compat_from_skill(skill: Skill, objects: list[dict] | None = None) -> Compat
     roles = {r: skill.schema.parameters[r].object for r in names if r in skill.schema.parameters}
     try:
         if skill.recordings and len(roles) == len(names):
-            frames = recording_frames(skill.recordings[0].objects, roles)
+            frames = skill_recording_frames(skill, skill.recordings[0].objects, roles)
         elif objects:
-            frames = frames_for(observation_from_dicts(objects), roles)
+            frames = skill_frames(skill, observation_from_dicts(objects), roles)
         else:
             return data
         _add_fused(data, skill.model, frames, (a, b))
@@ -189,9 +189,10 @@ def compat_from_parts(library: SkillLibrary, a: tuple[str, str], b: tuple[str, s
     for key, s, (_, f) in zip(names, skills, (a, b), strict=True):
         if not s.recordings or f not in s.schema.parameters:
             return data
-        role = {f: s.schema.parameters[f].object}
+        roles = {r: s.schema.parameters[r].object for r in s.frame_names
+                 if r in s.schema.parameters}
         try:
-            frames[key] = recording_frames(s.recordings[0].objects, role)[f]
+            frames[key] = skill_recording_frames(s, s.recordings[0].objects, roles)[f]
         except KeyError:
             return data
     model = compose([(skills[0].model, a[1]), (skills[1].model, b[1])], names=list(names))

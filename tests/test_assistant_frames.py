@@ -32,3 +32,61 @@ def test_box_has_half_turn_symmetry_and_round_objects_have_none_to_keep():
 def test_without_the_measure_the_perceived_orientation_is_kept():
     f = frame_of(_obj("measurement_station", np.pi), reference_yaw=None)
     assert abs(_yaw(f.quaternion)) == pytest.approx(np.pi)
+
+
+def _top_z(label, centre_z=0.05):
+    from core.robot.objects import model_for
+    return centre_z + model_for(label).size[2] / 2
+
+
+def test_anchored_frames_sit_where_a_top_grasp_holds_the_object():
+    from core.robot.objects import GRASP_REACH
+    box = frame_of(_obj("cracker_box", 0.2), anchored=True)
+    assert box.position[2] == pytest.approx(_top_z("cracker_box") - GRASP_REACH, abs=1e-12)
+    np.testing.assert_allclose(box.position[:2], [0.5, 0.1], atol=1e-12)
+    # low and round objects: the centre (a sphere is held at its equator)
+    for label in ("apple", "bearing_ring"):
+        np.testing.assert_allclose(frame_of(_obj(label, 0.7), anchored=True).position,
+                                   [0.5, 0.1, 0.05], atol=1e-12)
+    # the 102 mm can is wider than the gripper: held by its wall, on the frame's +x side
+    can = frame_of(_obj("master_chef_can", 1.0), anchored=True)
+    assert np.rad2deg(_yaw(can.quaternion)) == pytest.approx(-90.0)  # ROUND_YAW
+    np.testing.assert_allclose(can.position[:2], [0.5, 0.1 - (0.051 - 0.002)], atol=1e-12)
+    assert can.position[2] == pytest.approx(_top_z("master_chef_can") - GRASP_REACH)
+
+
+def test_a_place_frame_is_where_the_held_object_will_stand():
+    from core.robot.objects import model_for
+    plate = _obj("plate", 0.0)
+    for held in ("bearing_ring", "cracker_box"):
+        f = frame_of(plate, anchored=True, held=held)
+        anchor = frame_of({**_obj(held, 0.0), "position": [0.5, 0.1, 0.0]}, anchored=True)
+        standing = _top_z("plate") + model_for(held).size[2] / 2  # the held object's centre
+        assert f.position[2] == pytest.approx(standing + anchor.position[2], abs=1e-12)
+    # a 210 mm box is released 194 mm higher than a 16 mm ring (its anchor 75 mm above centre)
+    gap = frame_of(plate, anchored=True, held="cracker_box").position[2] - \
+        frame_of(plate, anchored=True, held="bearing_ring").position[2]
+    assert gap == pytest.approx((0.210 - 0.016) / 2 + 0.075, abs=1e-12)
+
+
+def test_placements_come_from_the_schema_and_old_skills_keep_centre_frames():
+    from library_support import make_skill
+
+    from core.assistant.frames import frames_for, placements, skill_convention, skill_frames
+    from core.perception.types import DetectedObject, Observation
+
+    skill = make_skill()
+    assert placements(skill.schema) == {"place_target": "pick_object"}
+    assert skill_convention(skill) == "centre"  # no "frames" entry: trained before anchoring
+    obs = Observation([DetectedObject("apple", [0.45, -0.1, 0.0375], [0, 0, 0, 1],
+                                      (0.075,) * 3, 1.0, "truth"),
+                       DetectedObject("plate", [0.5, 0.15, 0.012], [0, 0, 0, 1],
+                                      (0.258, 0.258, 0.024), 1.0, "truth")])
+    bindings = {"pick_object": "apple", "place_target": "plate"}
+    old = skill_frames(skill, obs, bindings)
+    np.testing.assert_allclose(old["place_target"].position, [0.5, 0.15, 0.012])
+    skill.provenance["frames"] = "anchored"
+    new = skill_frames(skill, obs, bindings)
+    assert new["place_target"].position[2] == pytest.approx(0.024 + 0.0375)  # apple on plate
+    with pytest.raises(ValueError, match="unknown frame convention"):
+        frames_for(obs, bindings, convention="corner")

@@ -75,3 +75,33 @@ def test_demonstration_set_randomises_object_poses(tmp_path):
         k = int(np.argmax(r.gripper < 0.04))
         apple = np.array(r.object("apple")["position"])
         assert np.linalg.norm(r.position[k, :2] - apple[:2]) < 0.005
+
+
+def test_a_tall_box_is_tipped_over_its_short_rim_into_a_can():
+    """The paper's pose-suite pair: the 158 mm long mouth of the cracker box would spill past a
+    94 mm can, so the box is pitched about the fingers' axis and pours over its 60 mm rim."""
+    from core.robot.demonstrator import pour_mode
+
+    assert pour_mode("cracker_box", "master_chef_can", [0, 0, 0, 1]) == "pitch"
+    assert pour_mode("potted_meat_can", "cracker_box", [0, 0, -0.38, 0.92]) == "roll"
+    pair = {"source": "cracker_box", "target": "master_chef_can"}
+    with World(seed=4) as world:
+        world.load_scene(make_scene("pick_pour", seed=4, **pair))
+        rec = scripted_demo(world, "pick_and_pour", rng=np.random.default_rng(4), **pair)
+        poured = checks.poured(world, **pair)
+        assert poured.ok, poured.reason
+        assert checks.safe(world).ok
+    from core.vlm.motion import summarize
+
+    summary = summarize([rec])  # what learning will see: a pour into the can
+    assert summary.action == "pick_and_pour", summary
+    assert summary.labels == ["cracker_box", "master_chef_can"]
+
+
+def test_a_can_wider_than_the_gripper_is_taken_by_its_rim():
+    with World(seed=2) as world:
+        world.load_scene(make_scene("pick", seed=2, pick="master_chef_can"))
+        scripted_demo(world, "pick", rng=np.random.default_rng(2), pick="master_chef_can")
+        held = checks.grasped(world, "master_chef_can")
+        assert held.ok, held.reason
+        assert world.arm.gripper_width < 0.02  # one finger inside, one outside its 4 mm wall

@@ -48,3 +48,16 @@ def test_cancel_and_progress():
         assert res.cancelled and not res.ok and res.reason.startswith("cancelled at t = 1.0")
         assert res.duration < 1.5
         assert all(0.0 <= c <= 1.0 for c in calls)
+
+
+def test_speed_limit_stretches_only_the_samples_that_are_too_fast():
+    t = np.arange(5) * 0.1
+    p = np.zeros((5, 3))
+    p[:, 0] = [0.0, 0.01, 0.02, 0.22, 0.23]  # 0.1 m/s except one 2 m/s jump
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (5, 1))
+    q[4] = [0.0, 0.0, np.sin(0.3), np.cos(0.3)]  # 0.6 rad in 0.1 s = 6 rad/s
+    out = ex.speed_limited(t, p, q, max_speed=0.5, max_rate=2.0)
+    np.testing.assert_allclose(np.diff(out), [0.1, 0.1, 0.2 / 0.5, 0.6 / 2.0], rtol=1e-9)
+    assert out[0] == 0.0
+    slow = ex.speed_limited(t, p * 0.01, np.tile([0.0, 0.0, 0.0, 1.0], (5, 1)))
+    np.testing.assert_allclose(slow, t)  # already slow enough: untouched

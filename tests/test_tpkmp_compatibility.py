@@ -125,3 +125,19 @@ def test_transit_runs_are_short_loose_or_hand_over_stretches_only():
     long_a[first, 2], long_b[first, 2] = 0.05, 0.02
     long_a[first, 1:2], long_b[first, 1:2] = 0.05, 0.05
     assert not compatibility(kmp_with_std(long_a), kmp_with_std(long_b)).compatible
+
+
+def test_one_kmp_may_govern_orientation_while_the_other_governs_position():
+    """A place keeps the yaw the object was grasped with (the object frame is certain about the
+    orientation) while the target frame is certain about the position: no conflict. The same
+    split inside one block (x against y) stays a conflict (see the test above)."""
+    std_a = profile(0.002, 0.08)
+    std_b = profile(0.08, 0.002)
+    late = S >= 0.5
+    std_a[late, 3:6], std_b[late, 3:6] = 0.002, 0.08   # a keeps the orientation at the end
+    rep = compatibility(kmp_with_std(std_a), kmp_with_std(std_b))
+    assert rep.compatible, rep.reason
+    assert rep.fraction("conflict") == 0.0
+    assert rep.owner[-1] == "b"  # the position block names the owner
+    std_a[late, 2], std_b[late, 2] = 0.002, 0.08        # ... but a also wins z: a conflict
+    assert not compatibility(kmp_with_std(std_a), kmp_with_std(std_b)).compatible

@@ -200,6 +200,10 @@ def test_single_identity_frame_equals_plain_kmp_on_the_same_data():
     )
     beta = DEFAULTS["shrinkage"]
     sigma = (1 - beta) * sigma + beta * np.eye(7) * np.diagonal(sigma, axis1=1, axis2=2)[:, None]
+    block = np.zeros((7, 7), bool)  # DEFAULTS["block_covariance"]: no cross-block terms
+    for lo, hi in ((0, 3), (3, 6), (6, 7)):
+        block[lo:hi, lo:hi] = True
+    sigma = np.where(block, sigma + 1e-9 * np.eye(7), 0.0) - 1e-9 * np.eye(7)
     kmp = KMP.from_reference(
         np.linspace(0, 1, 100), mu, sigma + 1e-9 * np.eye(7), length_scale=DEFAULTS["length_scale"]
     ).calibrated()
@@ -263,3 +267,4 @@ def test_via_points_adapt_start_and_goal_in_the_world(model, demos):
     mid = np.abs(before.phase - 0.5) < 0.1
     assert np.abs(after.position[mid] - before.position[mid]).max() < 2e-3
     assert model.local("object").n_reference == 100  # the original is untouched
+

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.assistant.frames import skill_convention
 from core.perception.types import Observation
 from core.tpkmp import KMP, compatibility, compose, retime
 from core.vlm.reasoner import CompositionProposal, DecisionError, Reasoner
@@ -149,13 +150,20 @@ def composition_locals(skills: list[Skill], proposal: CompositionProposal,
 
 def build_composed(skills: list[Skill], proposal: CompositionProposal, warps: list,
                    duration: float, name: str | None = None) -> Skill:
-    """The composed skill (model, schema, provenance naming its parts); nothing is checked."""
+    """The composed skill (model, schema, provenance naming its parts); nothing is checked
+    but that the parts' frames were built the same way (a DecisionError says which to retrain)."""
+    conventions = {s.name: skill_convention(s) for s in skills}
+    if len(set(conventions.values())) > 1:
+        raise DecisionError("cannot compose skills whose frames were built differently ("
+                            + ", ".join(f"{k}: {v}" for k, v in conventions.items())
+                            + "); retrain the older one from its recordings")
     model = compose([(s.model, p.frame_role) for s, p in zip(skills, proposal.parts,
                                                             strict=True)],
                     names=[p.role for p in proposal.parts], warps=warps, duration=duration)
     schema = composed_schema(proposal, [s.schema for s in skills], name)
     return Skill(schema.skill_name, model, schema, [], make_provenance(
         scene="", demonstrator="composition", n_demos=0,
+        frames=next(iter(conventions.values())),
         parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
 
 

@@ -6,7 +6,7 @@ import time
 from collections.abc import Callable
 
 from core.assistant.events import Event
-from core.assistant.frames import recording_frames
+from core.assistant.frames import ANCHORED, placements, recording_frames
 from core.perception.types import DetectedObject, Observation
 from core.robot.recording import Recording
 from core.tpkmp import TPKMP, Demonstration
@@ -42,13 +42,17 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
-def fit_model(recordings: list[Recording], schema: SkillSchema, **hyper) -> TPKMP:
-    """Train the TP-KMP of ``schema``'s frames (roles bound to its default objects)."""
+def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = ANCHORED,
+              **hyper) -> TPKMP:
+    """Train the TP-KMP of ``schema``'s frames (roles bound to its default objects), the frames
+    built in ``convention`` (see :mod:`core.assistant.frames`)."""
     roles = {role: schema.parameters[role].object for role in schema.object_order}
+    placed = placements(schema)
     demos = []
     for i, rec in enumerate(recordings):
         try:
-            frames = recording_frames(rec.objects, roles)
+            frames = recording_frames(rec.objects, roles, convention=convention,
+                                      placements=placed)
         except KeyError as exc:
             raise LearningError(f"demonstration {i + 1}: {exc.args[0]}") from exc
         demos.append(Demonstration(rec.time, rec.position, rec.quaternion, rec.gripper, frames))
@@ -100,7 +104,7 @@ def learn_skill(
     skill = Skill(name, model, schema, list(recordings),
                   make_provenance(scene=scene or str(recordings[0].meta.get("scene", "")),
                                   demonstrator=demonstrator, n_demos=n,
-                                  hyperparameters=dict(hyper or {})))
+                                  hyperparameters=dict(hyper or {}), frames=ANCHORED))
     library.add(skill, overwrite=True)
     emit(Event("skill_added", f"added **{name}** to the library: {schema.explanation}",
                {"skill": name, "schema": schema.to_dict()}))

@@ -13,7 +13,7 @@ import numpy as np
 
 from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
-from core.assistant.frames import frames_for
+from core.assistant.frames import skill_frames
 from core.assistant.learn import learn_skill
 from core.perception.types import Observation
 from core.vlm.reasoner import Reasoner, make_reasoner
@@ -245,7 +245,7 @@ class Assistant:
     def trajectory(self, skill: Skill, bindings: dict[str, str], observation: Observation,
                    samples_per_second: float = 50.0):
         """The skill's trajectory for the bound objects' current poses."""
-        frames = frames_for(observation, bindings, symmetric=self.symmetric_frames)
+        frames = skill_frames(skill, observation, bindings, symmetric=self.symmetric_frames)
         T = max(100, int(skill.duration * samples_per_second))
         return skill.model.predict(frames, np.linspace(0.0, 1.0, T))
 

@@ -151,7 +151,7 @@ def _figures(result: dict, name: str, fig_dir: Path, ctx) -> dict[str, Path]:
 
 
 def _insert_figures(extra: dict, name: str, fig_dir: Path, ctx) -> dict[str, Path]:
-    from core.assistant.frames import frames_for
+    from core.assistant.frames import skill_frames
     from core.evaluation.suites import _observe_scene
     from core.tpkmp import compatibility
 
@@ -167,7 +167,7 @@ def _insert_figures(extra: dict, name: str, fig_dir: Path, ctx) -> dict[str, Pat
         rep.phase, rep.std_a, rep.std_b, rep.owner, rep.tau, labels, verdict[:110],
         fig_dir / f"{name}_insert_compatibility.png")}
     bindings = {a: "bearing_ring", b: "measurement_station"}
-    traj = model.predict(frames_for(_observe_scene("ring_station"), bindings), rep.phase)
+    traj = model.predict(skill_frames(skill, _observe_scene("ring_station"), bindings), rep.phase)
     std = np.sqrt(np.stack([np.diag(c)[:3] for c in traj.covariance]))
     out["fused"] = figures.fused_trajectory_plot(rep.phase, traj.position, traj.gripper, std,
                                                  rep.owner, labels,

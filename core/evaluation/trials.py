@@ -126,7 +126,7 @@ def _flow(spec: dict) -> dict:
 
 
 def _execute(spec: dict) -> dict:
-    from core.assistant.frames import frames_for
+    from core.assistant.frames import skill_frames
     from core.assistant.session import judge
     from core.robot.execute import execute_trajectory
     from core.robot.scenes import make_scene
@@ -150,7 +150,7 @@ def _execute(spec: dict) -> dict:
         if lost:
             return {**out, "success": False,
                     "reason": f"not detected: {', '.join(lost)} (saw {', '.join(obs.labels())})"}
-        frames = frames_for(obs, bindings, symmetric=bool(spec.get("symmetric", True)))
+        frames = skill_frames(skill, obs, bindings, symmetric=bool(spec.get("symmetric", True)))
         out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
             f.quaternion[2], f.quaternion[3]))), 1) for role, f in frames.items()}
         T = max(100, int(skill.duration * 50))

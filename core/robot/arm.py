@@ -12,15 +12,20 @@ import numpy as np
 import pybullet as p
 
 from core.robot.model import N_ARM, PANDA_URDF, Kinematics, PandaModel
+from core.robot.objects import GRIPPER_MAX
 
 __all__ = ["FINGER_FORCE", "GRIPPER_MAX", "HOME", "Arm"]
 
 HOME = np.array([0.0, -0.5, 0.0, -2.3, 0.0, 1.8, np.pi / 4])
 """Home configuration: TCP about 0.47 m ahead of the base, 0.35 m above the table, pointing down."""
-GRIPPER_MAX = 0.08
 FINGER_FORCE = 30.0
 """Force limit of each finger (N) when closing."""
 FINGER_FRICTION = 1.5
+FINGER_SPINNING = 2.5
+"""Torsional friction of the finger pads. Bullet multiplies the coefficients of the two bodies in
+contact; with the objects' 0.002 this gives 5 mm, the torsional friction of a pad pressing over a
+patch of about 5 mm radius (2/3 mu r). Without it the object pivots freely about the closing axis
+(a point contact), so a box held at one end and tipped would swing in the fingers."""
 _ARM_JOINTS = list(range(N_ARM))
 _FINGERS = [9, 10]
 HAND_LINK = 8
@@ -57,7 +62,7 @@ class Arm:
                          physicsClientId=client)
         for f in _FINGERS:
             p.changeDynamics(self.body, f, lateralFriction=FINGER_FRICTION,
-                             spinningFriction=0.01, physicsClientId=client)
+                             spinningFriction=FINGER_SPINNING, physicsClientId=client)
         # the two fingers are coupled like the real gripper's rack (equal and opposite motion)
         gear = p.createConstraint(self.body, _FINGERS[0], self.body, _FINGERS[1], p.JOINT_GEAR,
                                   [1, 0, 0], [0, 0, 0], [0, 0, 0], physicsClientId=client)

@@ -19,10 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from core.robot.arm import GRIPPER_MAX
 from core.robot.control import rotvec
 from core.robot.execute import min_jerk
-from core.robot.objects import model_for
+from core.robot.objects import GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
 from core.robot.recording import Recording
 from core.robot.scenes import make_scene
 from core.robot.teach import Hand, Recorder
@@ -47,11 +46,24 @@ SIDE_HEIGHT = 0.004
 """A pour source is taken from the side, the TCP this far above its centre (m)."""
 POUR_APPROACH = np.pi / 4
 """Preferred world direction (rad) of the side-grasp approach: comfortable for the Panda's wrist."""
+CAN_APPROACH = np.deg2rad(100.0)
+"""World direction (rad) of the approach while pouring into a can: across the reach of the arm
+(at the targets' positions, 0.5 m ahead and to the left), so the wrist stays well away from the
+shoulder with the source held out in front of the hand."""
 POUR_TILT = 120.0
 """Roll (deg) of the pour about the approach axis."""
 POUR_LEAD = -0.03
 """Offset (m) of the pour lip from the target centre along the mouth's facing direction: the lip
 is held short of the centre, towards the side the can body is on, so the stream lands mid-box."""
+PITCH_POSTURE = np.radians([-50.0, 44.0, 0.0, -129.0, 99.0, 91.0, -128.0])
+"""Where the demonstrator's other hand keeps the elbow for a pitch pour: out to the side, the
+wrist turned half a turn (hand x axis up). From the home posture the arm would drift into a
+folded, shoulder-at-its-limit configuration on the way to the side grasp."""
+PITCH_LEAD = -0.04
+PITCH_LIP = 0.02
+PITCH_REACH = 0.030
+PITCH_TIME = 3.0
+PITCH_BRINK = 85.0
 ELBOW = 8.0
 """Null-space posture stiffness (Nm/rad) of the demonstrator's second hand on the elbow."""
 
@@ -84,12 +96,17 @@ def grasp_pose(label: str, position, quaternion,
                depth: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Top grasp of an upright object: TCP position (3,) and rotation (3, 3).
 
-    The fingers close across the object's x axis (its narrow side); the TCP sits ``depth`` (default
-    25 mm) below the top of tall objects (so the palm clears the top) and just above the centre of
-    low ones.
+    The fingers close along the object's x axis (its narrow side; for round objects the world y
+    axis, their frame's x axis, :data:`core.assistant.frames.ROUND_YAW`); the TCP sits ``depth``
+    (default :data:`~core.robot.objects.GRASP_REACH`, 30 mm) below the top of tall objects (the
+    palm clears the top) and just above the centre of low ones. An open
+    can wider than the gripper is taken by its wall on the rim's -y side
+    (:func:`core.robot.objects.grasp_anchor`).
     """
     m = model_for(label)
-    if not m.graspable or m.size[0] > GRIPPER_MAX - 0.004:
+    opening = GRIPPER_MAX - 0.004
+    rim = m.shape == "open_cylinder" and m.size[0] > opening
+    if not m.graspable or (m.size[0] > opening and not rim):
         why = (f"its narrow side is {m.size[0] * 1000:.0f} mm and the gripper opens to "
                f"{GRIPPER_MAX * 1000:.0f} mm" if m.graspable else "it is not graspable")
         raise ValueError(f"{label!r} cannot be grasped: {why}")
@@ -99,15 +116,21 @@ def grasp_pose(label: str, position, quaternion,
         dz, yaw = 0.006, 0.0  # the palm just clears the top, the fingers reach the equator
     elif m.shape == "ring":
         dz, yaw = 0.004, 0.0
+    elif rim:  # on the world -y side: a round object's frame x axis (see ROUND_YAW)
+        y = -grasp_anchor(m, opening)[0]
+        return c + np.array([0.0, y, h / 2 - (GRASP_REACH if depth is None else depth)]), \
+            top_down(0.0)
     else:
-        dz = max(h / 2 - (0.025 if depth is None else depth), -h / 2 + 0.012)
+        dz = max(h / 2 - (GRASP_REACH if depth is None else depth), -h / 2 + 0.012)
         yaw = _wrap_half(_yaw_of(quaternion) + np.pi / 2)
     return c + np.array([0.0, 0.0, dz]), top_down(yaw)
 
 
-def _side(a: np.ndarray) -> np.ndarray:
-    """TCP rotation (3, 3) of a side grasp: approach ``a`` (horizontal), hand x axis down."""
-    x = np.array([0.0, 0.0, -1.0])
+def _side(a: np.ndarray, up: bool = False) -> np.ndarray:
+    """TCP rotation (3, 3) of a side grasp: approach ``a`` (horizontal), hand x axis down (or up:
+    the hand turned half a turn about the approach, which keeps joint 7 clear of its limit
+    while the hand pitches down)."""
+    x = np.array([0.0, 0.0, 1.0 if up else -1.0])
     return np.column_stack([x, np.cross(a, x), a])
 
 
@@ -250,44 +273,99 @@ def _approach_axis(quaternion) -> np.ndarray:
     return a if a @ [np.cos(POUR_APPROACH), np.sin(POUR_APPROACH), 0.0] >= 0 else -a
 
 
+def _ry(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _inner_extent(label: str, axis: np.ndarray, quaternion) -> float:
+    """Inner length (m) of a container's opening along the horizontal world ``axis`` (3,)."""
+    m = model_for(label)
+    wall = m.params.get("wall", 0.004)
+    if m.shape == "open_cylinder":
+        return m.size[0] - 2 * wall
+    yaw = _yaw_of(quaternion)
+    ex, ey = np.array([np.cos(yaw), np.sin(yaw), 0.0]), np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    # the opening's chord through the centre along the axis
+    cx, cy = abs(axis @ ex), abs(axis @ ey)
+    hx, hy = m.size[0] / 2 - wall, m.size[1] / 2 - wall
+    return 2 * min(hx / cx if cx > 1e-9 else np.inf, hy / cy if cy > 1e-9 else np.inf)
+
+
+def _pour_axis(target: str, quaternion) -> np.ndarray:
+    """Horizontal approach (3,) of the hand while pouring into ``target``: along the target's long
+    axis, or from the comfortable :data:`POUR_APPROACH` for a can (the same from every side)."""
+    if model_for(target).symmetry in ("z", "full"):
+        return np.array([np.cos(CAN_APPROACH), np.sin(CAN_APPROACH), 0.0])
+    return _approach_axis(quaternion)
+
+
+def pour_mode(source: str, target: str, target_quaternion) -> str:
+    """How a side-held source is tipped: ``"roll"`` about the approach axis (the lip is the mouth's
+    long rim, a stream as wide as the source is long) when that stream fits the target's opening
+    along the approach, else ``"pitch"`` about the fingers' closing axis (the lip is the far short
+    rim, a stream as wide as the source's narrow side), as a person tips a tall box over a can."""
+    a2 = _pour_axis(target, target_quaternion)
+    fits = model_for(source).size[1] <= _inner_extent(target, a2, target_quaternion)
+    return "roll" if fits else "pitch"
+
+
 def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> None:
-    """Side grasp of the source, then a roll of the wrist about the approach axis (aligned with
-    the target's long axis), the mouth's lip held over the target opening."""
+    """Side grasp of the source at its end, then a roll of the wrist about the approach axis
+    (aligned with the target's long axis) or a pitch about the closing axis (see
+    :func:`pour_mode`), the mouth's lip held over the target opening."""
     m = model_for(source)
     pos, quat = world.object_pose(source)
+    tpos, tquat = world.object_pose(target)
+    mode = pour_mode(source, target, tquat)
     a = _approach_axis(quat)
-    g = pos + [0.0, 0.0, SIDE_HEIGHT] - 0.008 * a
-    R = _side(a)
+    # the fingers take the end of the source, the palm short of its end face (further short for
+    # a pitch, which tips the end face towards the palm)
+    reach = 0.0405 if mode == "roll" else PITCH_REACH
+    if mode == "pitch":
+        person.hand.set_posture(PITCH_POSTURE)
+    g = pos + [0.0, 0.0, SIDE_HEIGHT] - max(0.008, m.size[1] / 2 - reach) * a
+    R = _side(a, up=mode == "pitch")
     person.go(g - 0.10 * a + [0, 0, 0.05], R, via=0.04)
     person.go(g - 0.10 * a, R, speed=0.1, precise=True, tol=0.002)
     person.go(g, R, speed=0.05, precise=True)
     person.grip(False, 0.6)
     person.go(g + [0, 0, 0.05], R, speed=0.1)
-    tpos, tquat = world.object_pose(target)
-    a2 = _approach_axis(tquat)
-    R2 = _side(a2)
-    tilt = -np.deg2rad(POUR_TILT)
-    # the source in the TCP frame: its centre, up axis, and the two long rims of its mouth
+    a2 = _pour_axis(target, tquat)
+    R2 = _side(a2, up=mode == "pitch")
+    tilt = np.deg2rad(POUR_TILT)
+    # the source in the TCP frame: its centre, up axis, and the candidate lips of its mouth
     centre = R.T @ (pos - g)
     up = R.T @ np.array([0.0, 0.0, 1.0])
-    half_x = m.size[0] / 2
-    rims = [centre + up * m.size[2] / 2 + s * half_x * np.array([0.0, 1.0, 0.0])
-            for s in (1.0, -1.0)]
-    full = R2 @ _rz(tilt)
+    if mode == "roll":
+        turn = lambda angle: _rz(-angle)  # noqa: E731
+        half, across = m.size[0] / 2, np.array([0.0, 1.0, 0.0])
+    else:
+        turn = lambda angle: _ry(-angle)  # noqa: E731  (hand x up: top forward is -y)
+        half, across = m.size[1] / 2, np.array([0.0, 0.0, 1.0])
+    rims = [centre + up * m.size[2] / 2 + s * half * across for s in (1.0, -1.0)]
+    full = R2 @ turn(tilt)
     lip_local = min(rims, key=lambda r: (full @ r)[2])
     up_w = full @ up
     mouth_dir = np.array([up_w[0], up_w[1], 0.0]) / max(np.hypot(up_w[0], up_w[1]), 1e-9)
-    lip = np.array([tpos[0], tpos[1], _top(world, target) + 0.045]) + POUR_LEAD * mouth_dir
+    lead, height = (POUR_LEAD, 0.045) if mode == "roll" else (PITCH_LEAD, PITCH_LIP)
+    lip = np.array([tpos[0], tpos[1], _top(world, target) + height]) + lead * mouth_dir
 
     def tilted(b: float) -> tuple[np.ndarray, np.ndarray]:
-        """Roll ``b * tilt`` with the lip descending onto its pour point as the can turns."""
-        Rt = R2 @ _rz(b * tilt)
+        """Tip by ``b * tilt`` with the lip descending onto its pour point as the source turns."""
+        Rt = R2 @ turn(b * tilt)
         return lip + [0, 0, (1 - b) * (m.size[2] + 0.03)] - Rt @ lip_local, Rt
 
     start, _ = tilted(0.0)
     person.go(start + [0, 0, 0.03], R2, via=0.05)
     person.go(start, R2, speed=0.08, precise=True, tol=0.003)
-    person.path(tilted, person.t(3.0))
+    if mode == "roll":
+        person.path(tilted, person.t(3.0))
+    else:  # tip to the brink quickly, settle the lip over the opening, then tip slowly
+        brink = PITCH_BRINK / POUR_TILT
+        person.path(lambda b: tilted(brink * b), person.t(2.5))
+        person.correct(*tilted(brink), 0.003, timeout=2.0)
+        person.path(lambda b: tilted(brink + (1 - brink) * b), person.t(PITCH_TIME))
     end, Rt = tilted(1.0)
     person.correct(end, Rt, 0.004, timeout=1.5)
     person.pause(1.0)
@@ -299,8 +377,10 @@ def _insert(person: _Person, world: World, ring: str, station: str, pick: bool =
     if pick:
         _pick_top(person, world, ring)
     spos, squat = world.object_pose(station)
-    # the person squares the hand with the station's faces (its nearest quarter turn) on the way
-    R = top_down((_yaw_of(squat) + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+    # the person squares the hand with the station's faces on the way, turning it the least
+    hand = float(np.arctan2(person.rot[1, 0], person.rot[0, 0]))
+    face = _yaw_of(squat)
+    R = top_down(face + np.pi / 2 * round((hand - face) / (np.pi / 2)))
     off = _held_offset(world, ring)
     off[2] = 0.0
     top = _top(world, station)

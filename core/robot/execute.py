@@ -22,8 +22,9 @@ from scipy.spatial.transform import Rotation, Slerp
 from core.robot.control import CartesianImpedance, rotvec
 from core.robot.world import DT, World
 
-__all__ = ["FORCE_LIMIT", "WORKSPACE", "ExecutionResult", "contact_forces", "force_limit",
-           "execute_trajectory", "min_jerk", "waypoint_trajectory", "workspace_violation"]
+__all__ = ["FORCE_LIMIT", "MAX_RATE", "MAX_SPEED", "WORKSPACE", "ExecutionResult",
+           "contact_forces", "execute_trajectory", "force_limit", "min_jerk", "speed_limited",
+           "waypoint_trajectory", "workspace_violation"]
 
 WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0.86}
 """TCP workspace limits: a box in the world frame (m), a reach from the shoulder (0, 0, 0.333)."""
@@ -164,11 +165,34 @@ def _dense_reference(world: World, time: np.ndarray, position: np.ndarray,
     return pos, rot.as_matrix(), vel, omega, grip, n_app
 
 
+MAX_SPEED = 0.6
+"""TCP speed (m/s) above which a trajectory is slowed down before execution (a demonstrated
+minimum-jerk move at 0.25 m/s peaks at 0.47 m/s, so demonstrations are not touched)."""
+MAX_RATE = 2.0
+"""TCP rotation rate (rad/s) above which a trajectory is slowed down before execution."""
+
+
+def speed_limited(time: np.ndarray, position: np.ndarray, quaternion: np.ndarray,
+                  max_speed: float = MAX_SPEED, max_rate: float = MAX_RATE) -> np.ndarray:
+    """Sample times (T,) stretched wherever the path between two samples would be faster than
+    ``max_speed`` (m/s) or ``max_rate`` (rad/s); never compressed. The path is unchanged: a
+    generated trajectory that jumps (e.g. where the product of Gaussians hands over between
+    frames) is followed slowly instead of overspeeding a joint."""
+    dt = np.diff(time)
+    dp = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    dots = np.abs(np.sum(quaternion[1:] * quaternion[:-1], axis=1))
+    da = 2.0 * np.arccos(np.clip(dots, 0.0, 1.0))
+    need = np.maximum.reduce([dt, dp / max_speed, da / max_rate])
+    return np.concatenate([[time[0]], time[0] + np.cumsum(need)])
+
+
 def execute_trajectory(world: World, time, position, quaternion, gripper, *, settle: float = 0.5,
                        progress: Callable[[float], None] | None = None,
                        should_stop: Callable[[], bool] | None = None,
                        approach_speed: float = 0.25,
-                       controller: CartesianImpedance | None = None) -> ExecutionResult:
+                       controller: CartesianImpedance | None = None,
+                       max_speed: float | None = MAX_SPEED,
+                       max_rate: float = MAX_RATE) -> ExecutionResult:
     """Follow a TCP trajectory with Cartesian impedance control.
 
     Parameters
@@ -194,6 +218,9 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         Mean speed (m/s) of the minimum-jerk move to the first sample.
     controller : CartesianImpedance, optional
         Gains to use; default Kp 750 N/m, 250 Nm/rad.
+    max_speed, max_rate : float
+        Speed limits (m/s, rad/s) enforced by slowing the trajectory down
+        (:func:`speed_limited`); ``max_speed=None`` follows the timing as given.
 
     Returns
     -------
@@ -212,6 +239,8 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     bad = workspace_violation(position)
     if bad:
         return ExecutionResult(False, f"refused: {bad}")
+    if max_speed is not None:
+        time = speed_limited(time, position, quaternion, max_speed, max_rate)
     imp = controller or CartesianImpedance()
     imp.hold_current(world)
     world.controller = imp

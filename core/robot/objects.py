@@ -16,7 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["OBJECTS", "ObjectModel", "base_label", "model_for"]
+__all__ = ["GRASP_REACH", "GRIPPER_MAX", "OBJECTS", "ObjectModel", "base_label", "grasp_anchor",
+           "model_for"]
+
+GRIPPER_MAX = 0.08
+"""Largest finger opening of the Panda gripper (m)."""
+GRASP_REACH = 0.03
+"""Depth (m) below its top at which a top grasp holds a tall object (the palm clears the top)."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +94,23 @@ OBJECTS: dict[str, ObjectModel] = {
                     graspable=False),
     ]
 }
+
+
+def grasp_anchor(model: ObjectModel, opening: float) -> tuple[float, float, float]:
+    """Where a two-finger top grasp (fingers closing along the object's x axis, opening at most
+    ``opening`` m) holds an upright object, in the object's own frame (m).
+
+    At the box centre for spheres and for objects up to ``2 * GRASP_REACH`` tall, else
+    ``GRASP_REACH`` below the top; an open can wider than the opening is held by its wall on the
+    +x side of its rim (in its frame), one finger inside, one outside.
+    """
+    w, _, h = model.size
+    if model.shape == "sphere":  # held at its equator
+        return (0.0, 0.0, 0.0)
+    x = 0.0
+    if model.shape == "open_cylinder" and w > opening:
+        x = w / 2 - model.params.get("wall", 0.004) / 2
+    return (x, 0.0, max(0.0, h / 2 - GRASP_REACH))
 
 
 def base_label(label: str) -> str:

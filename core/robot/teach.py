@@ -87,6 +87,10 @@ class Hand:
         d = Rotation.from_euler("xyz", [droll, dpitch, dyaw]).as_matrix()
         self.target_rotation = d @ self.target_rotation
 
+    def set_posture(self, q: np.ndarray) -> None:
+        """Where the teacher's other hand holds the elbow: the posture spring's rest (7,) rad."""
+        self._gc.posture = np.asarray(q, dtype=float).copy()
+
     def gripper(self, open: bool) -> None:
         """Open (0.08 m) or close (force-limited) the gripper."""
         self.world.arm.set_gripper(GRIPPER_MAX if open else 0.0)

@@ -3,9 +3,14 @@
 Rules (per phase sample ``s`` and compared dimension ``d``, ``sd`` = predicted std):
 
 * ``a`` wins ``d`` if ``sd_a < sd_b - tau``; ``b`` wins ``d`` if ``sd_b < sd_a - tau``; else a tie.
-* ``a`` dominates ``s`` iff it wins at least one dimension and ``b`` wins none (ties are allowed:
-  two equally certain, or equally uncertain, dimensions do not decide); symmetrically for ``b``;
-  ``conflict`` iff both win some dimension; ``none`` iff every dimension ties.
+* Within a block of dimensions (position and gripper; orientation), ``a`` dominates the block
+  at ``s`` iff it wins at least one of its dimensions and ``b`` wins none (ties are allowed: two
+  equally certain, or equally uncertain, dimensions do not decide); symmetrically for ``b``;
+  ``conflict`` iff both win some dimension of one block. The sample belongs to the KMP that
+  dominates a block (the position block's if the blocks name different KMPs: one KMP may govern
+  where the hand goes while the other governs how it is turned, as a place keeps the yaw the
+  object was grasped with; the product of Gaussians takes each block from its governor);
+  ``none`` iff every dimension ties.
 * Compatible iff there is no conflict sample (``max_conflict``, default 0, relaxes this to a
   fraction of the phase), each KMP dominates at least one region, and the ``none`` samples are
   at most ``max_none`` of the phase.
@@ -146,12 +151,17 @@ def compatibility(
     sd_a, sd_b = sd
     diff = sd_b - sd_a  # > tau: a wins; < -tau: b wins
     a_wins, b_wins = diff > tau, -diff > tau
-    any_a, any_b = a_wins.any(axis=1), b_wins.any(axis=1)
-    owner = np.full(len(phase), "none", dtype=object)
-    owner[any_a & ~any_b] = "a"
-    owner[any_b & ~any_a] = "b"
-    owner[any_a & any_b] = "conflict"
-    owner = owner.astype("<U8")  # room for "conflict" and "transit"
+    rot = np.array([3 <= d < 6 for d in dims])
+    owner = np.full(len(phase), "none", dtype="<U8")  # room for "conflict" and "transit"
+    # each block decided on its own; where both decide, the position block names the owner
+    for block in (rot, ~rot):
+        if not block.any():
+            continue
+        any_a, any_b = a_wins[:, block].any(axis=1), b_wins[:, block].any(axis=1)
+        owner[any_a & ~any_b] = "a"
+        owner[any_b & ~any_a] = "b"
+    for block in (rot, ~rot):
+        owner[a_wins[:, block].any(axis=1) & b_wins[:, block].any(axis=1)] = "conflict"
     pos = [k for k, d in enumerate(dims) if d < 3]
     if max_transit > 0:
         loose = np.zeros(len(phase), bool) if not pos else \

@@ -45,6 +45,7 @@ DEFAULTS: dict = {
     "cov_scale": "auto",
     "gmm_reg": 1e-6,
     "shrinkage": 0.3,
+    "block_covariance": True,
     "gmr_spread": False,
     "gmm_init": "time",
     "gmm_samples": 200,
@@ -66,6 +67,13 @@ not matter in a phase spans only ``n_demos - 1`` directions; without shrinkage t
 directions look as certain as the regularisation floor and the product of Gaussians is pulled
 towards the wrong frame (measured on 4 synthetic pick-and-place demos: grasp error up to 22 mm
 without, < 3 mm with beta = 0.3).
+
+``block_covariance`` drops the reference covariance between the position, orientation and
+gripper blocks. From 2-5 demonstrations those cross terms are estimated from a handful of
+samples; in the product of Gaussians they let one frame's orientation certainty move the fused
+position, and at a hand-over between two loose frames that threw the composed Fig. 1 trajectory
+35 cm off to the side (x = 0.86 m, outside the workspace); with the blocks apart it stays
+between the two local means.
 
 ``lambda_cov = 50`` (rather than a few): with the calibrated scale it barely changes the
 predicted variances (grasp std 1.29 vs 1.21 mm, place error 1.7 vs 1.5 mm), but it conditions
@@ -107,6 +115,11 @@ def _local_kmp(s: np.ndarray, xi: np.ndarray, hyper: dict) -> KMP:
     beta = float(hyper["shrinkage"])
     diag = np.eye(xi.shape[1]) * np.diagonal(sigma, axis1=1, axis2=2)[:, None, :]
     sigma = (1.0 - beta) * sigma + beta * diag + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
+    if hyper.get("block_covariance", False):
+        block = np.zeros((xi.shape[1],) * 2, bool)
+        for lo, hi in ((0, 3), (3, 6), (6, xi.shape[1])):
+            block[lo:hi, lo:hi] = True
+        sigma = np.where(block, sigma, 0.0)
     auto = hyper["cov_scale"] == "auto"
     kmp = KMP.from_reference(
         s_ref,

@@ -2,7 +2,7 @@
 
 From one or more :class:`~core.robot.recording.Recording` this finds the grasp and release events
 (gripper closing / opening), the object nearest the TCP at the grasp, the object the TCP is above
-at the release, tilts of the tool axis while above a container (pour), slow precise vertical
+at the release, tips of the held object while above a container (pour), slow precise vertical
 descents onto a shaft-like object (insert) and where objects end up. The result, a
 :class:`MotionSummary`, decides the skill's action type and its frames (ordered roles bound to the
 objects the end effector interacted with).
@@ -29,7 +29,7 @@ __all__ = [
 ]
 
 TILT_POUR = np.deg2rad(45.0)
-"""Tool-axis tilt (rad) away from the start orientation that counts as pouring."""
+"""Tip (rad) of the held object's up axis away from the vertical that counts as pouring."""
 INSERT_SPEED = 0.06
 """Maximum mean descent speed (m/s) of a precise insertion."""
 INSERT_LATERAL = 0.006
@@ -93,7 +93,7 @@ class MotionSummary:
     evidence : list of str
         Human-readable reasons, one per finding.
     max_tilt : float
-        Largest tool-axis tilt (rad) seen while grasping, median over demonstrations.
+        Largest tip of the held object (rad) seen while grasping, median over demonstrations.
     placed_on : dict of str to str
         For moved objects, what each ended resting on (first demonstration).
     n_demos : int
@@ -220,12 +220,14 @@ def _analyse(rec: Recording) -> _Demo:
         i_r = later[0] if later else None
     others = [o for o in objects if o["label"] != grasped]
     end = i_r if i_r is not None else H - 1
-    # tilt of the tool axis away from its start direction while grasping
+    # how far the held object is tipped: its up axis (vertical when it was grasped, carried
+    # rigidly by the hand) away from the vertical; a roll about a side grasp's approach axis and
+    # a pitch about the fingers' axis both show, a top grasp's wrist turn does not
     tilt = np.zeros(H)
     if i_g is not None:
         R = Rotation.from_quat(rec.quaternion)
-        z = R.apply([0.0, 0.0, 1.0])
-        tilt = np.arccos(np.clip(z @ z[0], -1.0, 1.0))
+        up = R.apply(R[i_g].inv().apply([0.0, 0.0, 1.0]))
+        tilt = np.arccos(np.clip(up[:, 2], -1.0, 1.0))
         tilt[:i_g] = 0.0
         tilt[end + 1:] = 0.0
     max_tilt = float(tilt.max()) if H else 0.0
@@ -238,7 +240,7 @@ def _analyse(rec: Recording) -> _Demo:
         if under is not None:
             target, action = under, "pick_and_pour"
             events.append(MotionEvent("tilt", float(phase[i_t]), under,
-                                      f"tool tilted {np.rad2deg(max_tilt):.0f} deg"))
+                                      f"held object tipped {np.rad2deg(max_tilt):.0f} deg"))
             evidence.append(f"tilt of {np.rad2deg(max_tilt):.0f} deg at phase {phase[i_t]:.2f} "
                             f"above the container {under}: pour")
         else:
