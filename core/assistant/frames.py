@@ -21,14 +21,13 @@ from __future__ import annotations
 import numpy as np
 
 from core.perception.types import DetectedObject, Observation
-from core.robot.objects import GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
+from core.robot.objects import GRASP_OPENING, GRASP_REACH, grasp_anchor, model_for
 from core.tpkmp import Frame
 from core.tpkmp.poses import quat_multiply, quat_to_matrix
 
-__all__ = ["ANCHORED", "CENTRE", "GRASP_REACH", "anchor_offset", "frame_of", "frames_for",
-           "placements", "recording_frames", "skill_convention", "skill_frames",
-           "skill_recording_frames",
-           "symmetry_yaws"]
+__all__ = ["ANCHORED", "CENTRE", "GRASP_REACH", "ROUND_YAW", "anchor_offset", "frame_of",
+           "frames_for", "placements", "recording_frames", "skill_convention", "skill_frames",
+           "skill_recording_frames", "symmetry_yaws"]
 
 ANCHORED = "anchored"
 CENTRE = "centre"
@@ -52,7 +51,7 @@ def anchor_offset(label: str) -> np.ndarray:
     """An object's anchored frame origin relative to its box centre, in its own axes (3,) m:
     its grasp anchor (:func:`core.robot.objects.grasp_anchor`); zero if unknown."""
     try:
-        return np.array(grasp_anchor(model_for(label), GRIPPER_MAX - 0.004))
+        return np.array(grasp_anchor(model_for(label), GRASP_OPENING))
     except KeyError:
         return np.zeros(3)
 

@@ -6,9 +6,11 @@ path between objects bows sideways by a few centimetres, and near objects the pe
 corrects until the tool is within 1.5 mm of where it should be (closing the loop by eye). The
 :class:`~core.robot.teach.Recorder` samples the TCP at 100 Hz.
 
-Grasps: objects are taken from the top across their narrow side (x axis), the TCP pointing down;
-a pour source is taken from the side (approach along its long y axis, fingers across x) so that the
-pour is a roll of the wrist about the approach axis.
+Grasps: objects are taken from the top across their narrow side (x axis), the TCP pointing down
+(a can wider than the gripper by its rim); a pour source is taken from the side at its end
+(approach along its long y axis, fingers across x), and the pour is a roll of the wrist about the
+approach axis or, when the mouth's long rim would spill past the target, a pitch over the short
+rim (:func:`pour_mode`).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import numpy as np
 
 from core.robot.control import rotvec
 from core.robot.execute import min_jerk
-from core.robot.objects import GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
+from core.robot.objects import GRASP_OPENING, GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
 from core.robot.recording import Recording
 from core.robot.scenes import make_scene
 from core.robot.teach import Hand, Recorder
@@ -51,7 +53,7 @@ CAN_APPROACH = np.deg2rad(100.0)
 (at the targets' positions, 0.5 m ahead and to the left), so the wrist stays well away from the
 shoulder with the source held out in front of the hand."""
 POUR_TILT = 120.0
-"""Roll (deg) of the pour about the approach axis."""
+"""How far (deg) the source is tipped, by a roll about the approach axis or a pitch."""
 POUR_LEAD = -0.03
 """Offset (m) of the pour lip from the target centre along the mouth's facing direction: the lip
 is held short of the centre, towards the side the can body is on, so the stream lands mid-box."""
@@ -64,6 +66,11 @@ PITCH_LIP = 0.02
 PITCH_REACH = 0.030
 PITCH_TIME = 3.0
 PITCH_BRINK = 85.0
+"""Pitch pour (a tall box over a can, see :func:`pour_mode`): the lip is held ``PITCH_LEAD`` (m)
+short of the target's centre and ``PITCH_LIP`` (m) above its rim; the fingers take the box
+``PITCH_REACH`` (m) from its end face; the person tips it quickly to ``PITCH_BRINK`` (deg, just
+before anything spills), settles the lip, then tips on to ``POUR_TILT`` in ``PITCH_TIME`` (s).
+Measured on 10 scenes: 9-10 of 10 particles in the can each time."""
 ELBOW = 8.0
 """Null-space posture stiffness (Nm/rad) of the demonstrator's second hand on the elbow."""
 
@@ -99,12 +106,11 @@ def grasp_pose(label: str, position, quaternion,
     The fingers close along the object's x axis (its narrow side; for round objects the world y
     axis, their frame's x axis, :data:`core.assistant.frames.ROUND_YAW`); the TCP sits ``depth``
     (default :data:`~core.robot.objects.GRASP_REACH`, 30 mm) below the top of tall objects (the
-    palm clears the top) and just above the centre of low ones. An open
-    can wider than the gripper is taken by its wall on the rim's -y side
-    (:func:`core.robot.objects.grasp_anchor`).
+    palm clears the top) and just above the centre of low ones. An open can wider than the
+    gripper is taken by its wall on the rim's -y side (:func:`core.robot.objects.grasp_anchor`).
     """
     m = model_for(label)
-    opening = GRIPPER_MAX - 0.004
+    opening = GRASP_OPENING
     rim = m.shape == "open_cylinder" and m.size[0] > opening
     if not m.graspable or (m.size[0] > opening and not rim):
         why = (f"its narrow side is {m.size[0] * 1000:.0f} mm and the gripper opens to "
@@ -294,7 +300,7 @@ def _inner_extent(label: str, axis: np.ndarray, quaternion) -> float:
 
 def _pour_axis(target: str, quaternion) -> np.ndarray:
     """Horizontal approach (3,) of the hand while pouring into ``target``: along the target's long
-    axis, or from the comfortable :data:`POUR_APPROACH` for a can (the same from every side)."""
+    axis, or :data:`CAN_APPROACH` for a can (the same from every side)."""
     if model_for(target).symmetry in ("z", "full"):
         return np.array([np.cos(CAN_APPROACH), np.sin(CAN_APPROACH), 0.0])
     return _approach_axis(quaternion)

@@ -16,11 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["GRASP_REACH", "GRIPPER_MAX", "OBJECTS", "ObjectModel", "base_label", "grasp_anchor",
-           "model_for"]
+__all__ = ["GRASP_OPENING", "GRASP_REACH", "GRIPPER_MAX", "OBJECTS", "ObjectModel", "base_label",
+           "grasp_anchor", "model_for"]
 
 GRIPPER_MAX = 0.08
 """Largest finger opening of the Panda gripper (m)."""
+GRASP_OPENING = GRIPPER_MAX - 0.004
+"""Widest object (m) a top grasp takes between the fingers (4 mm to spare)."""
 GRASP_REACH = 0.03
 """Depth (m) below its top at which a top grasp holds a tall object (the palm clears the top)."""
 

@@ -52,6 +52,7 @@ DEFAULTS: dict = {
     "dtw_samples": 200,
     "dtw_band": 0.25,
     "fusion_iterations": 3,
+    "fusion_floor": [0.001, 0.02],
 }
 """Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
 
@@ -74,6 +75,14 @@ samples; in the product of Gaussians they let one frame's orientation certainty 
 position, and at a hand-over between two loose frames that threw the composed Fig. 1 trajectory
 35 cm off to the side (x = 0.86 m, outside the workspace); with the blocks apart it stays
 between the two local means.
+
+``fusion_floor`` (position std m, orientation std rad) is added to every frame's covariance
+before the product when there are two or more frames (models saved without it get the
+default): no demonstration fixes a pose better than
+about 1 mm and 1 degree. Without it two frames both "certain" about the yaw (sd 0.001 rad) but
+44 degrees apart (the composed Fig. 1 hand-over: the grasp keeps the hand's yaw, the insertion
+squares it with the station) have precision needles a few degrees apart, and their product
+tilted the hand 29 degrees; with the floor it is the expected compromise, pointing down.
 
 ``lambda_cov = 50`` (rather than a few): with the calibrated scale it barely changes the
 predicted variances (grasp std 1.29 vs 1.21 mm, place error 1.7 vs 1.5 mm), but it conditions
@@ -234,6 +243,11 @@ class TPKMP:
 
     def _mapped(self, frames: dict[str, Frame], phase: np.ndarray) -> list[tuple]:
         out = []
+        floor = np.zeros((7, 7))
+        if len(self.frame_names) > 1:
+            pos_sd, rot_sd = self.hyper.get("fusion_floor", DEFAULTS["fusion_floor"])
+            floor[np.arange(3), np.arange(3)] = pos_sd**2
+            floor[np.arange(3, 6), np.arange(3, 6)] = rot_sd**2
         for name in self.frame_names:
             if name not in frames:
                 raise KeyError(
@@ -241,7 +255,8 @@ class TPKMP:
                     f"got {sorted(frames)}"
                 )
             mean, cov = self.kmps[name].predict(phase)
-            out.append(local_to_world(frames[name], self.aux[name], mean, cov))
+            p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
+            out.append((p, q, g, c + floor))
         return out
 
     def predict_locals(

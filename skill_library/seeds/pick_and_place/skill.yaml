@@ -19,7 +19,7 @@ schema:
   action: pick_and_place
   verbs: [move, pick, place, put, set]
 provenance:
-  created: '2026-12-12T20:50:41+00:00'
+  created: '2026-12-12T21:17:59+00:00'
   scene: scripted:pick_and_place
   demonstrator: scripted:pick_and_place
   n_demos: 4
@@ -32,9 +32,24 @@ model:
   version: 1
   frame_names: [object, target]
   duration: 18.43999999999992
-  hyper: {n_components: 15, n_reference: 100, kernel: rbf, length_scale: 0.05, lambda_mean: 1.0, lambda_cov: 50.0,
-    cov_scale: auto, gmm_reg: 1.0e-06, shrinkage: 0.3, block_covariance: true, gmr_spread: false, gmm_init: time,
-    gmm_samples: 200, dtw_samples: 200, dtw_band: 0.25, fusion_iterations: 3}
+  hyper:
+    n_components: 15
+    n_reference: 100
+    kernel: rbf
+    length_scale: 0.05
+    lambda_mean: 1.0
+    lambda_cov: 50.0
+    cov_scale: auto
+    gmm_reg: 1.0e-06
+    shrinkage: 0.3
+    block_covariance: true
+    gmr_spread: false
+    gmm_init: time
+    gmm_samples: 200
+    dtw_samples: 200
+    dtw_band: 0.25
+    fusion_iterations: 3
+    fusion_floor: [0.001, 0.02]
   locals:
     object:
       aux_quaternion: [-0.7063788112833127, -0.7078321113706697, 0.0012145773284211237, 0.0010963048975198978]

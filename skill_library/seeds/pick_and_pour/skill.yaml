@@ -22,7 +22,7 @@ schema:
   action: pick_and_pour
   verbs: [empty, fill, pick, pour, tip]
 provenance:
-  created: '2026-12-12T20:51:09+00:00'
+  created: '2026-12-12T21:18:36+00:00'
   scene: scripted:pick_and_pour
   demonstrator: scripted:pick_and_pour
   n_demos: 4
@@ -35,9 +35,24 @@ model:
   version: 1
   frame_names: [source, target]
   duration: 25.5425000000086
-  hyper: {n_components: 15, n_reference: 100, kernel: rbf, length_scale: 0.05, lambda_mean: 1.0, lambda_cov: 50.0,
-    cov_scale: auto, gmm_reg: 1.0e-06, shrinkage: 0.3, block_covariance: true, gmr_spread: false, gmm_init: time,
-    gmm_samples: 200, dtw_samples: 200, dtw_band: 0.25, fusion_iterations: 3}
+  hyper:
+    n_components: 15
+    n_reference: 100
+    kernel: rbf
+    length_scale: 0.05
+    lambda_mean: 1.0
+    lambda_cov: 50.0
+    cov_scale: auto
+    gmm_reg: 1.0e-06
+    shrinkage: 0.3
+    block_covariance: true
+    gmr_spread: false
+    gmm_init: time
+    gmm_samples: 200
+    dtw_samples: 200
+    dtw_band: 0.25
+    fusion_iterations: 3
+    fusion_floor: [0.001, 0.02]
   locals:
     source:
       aux_quaternion: [-0.6374639635556094, 0.35146515924010246, 0.41749991730758496, 0.5438802773188792]
