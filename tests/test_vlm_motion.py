@@ -150,13 +150,19 @@ def test_fingers_stopped_by_the_object_still_count_as_a_grasp():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("task", "objects", "action"), [
-    ("pick_and_place", {"pick": "apple", "place": "plate"}, "pick_and_place"),
-    ("pick_and_pour", {"source": "potted_meat_can", "target": "cracker_box"}, "pick_and_pour"),
-    ("insert", {"ring": "bearing_ring", "station": "measurement_station"}, "insert"),
+@pytest.mark.parametrize(("task", "objects", "action", "labels"), [
+    ("pick_and_place", {"pick": "apple", "place": "plate"}, "pick_and_place",
+     ["apple", "plate"]),
+    ("pick_and_pour", {"source": "potted_meat_can", "target": "cracker_box"}, "pick_and_pour",
+     ["potted_meat_can", "cracker_box"]),
+    ("pick_and_pour", {"source": "cracker_box", "target": "master_chef_can"}, "pick_and_pour",
+     ["cracker_box", "master_chef_can"]),
+    # the ring is handed to the arm before recording: held, not a frame
+    ("insert", {"ring": "bearing_ring", "station": "measurement_station"}, "insert",
+     ["measurement_station"]),
 ])
-def test_scripted_demonstrations_in_pybullet(task, objects, action):
+def test_scripted_demonstrations_in_pybullet(task, objects, action, labels):
     from core.robot.demonstrator import demonstration_set
     m = summarize(list(demonstration_set(task, n=2, seed=3, **objects)))
     assert m.action == action
-    assert m.labels == list(objects.values())
+    assert m.labels == labels
