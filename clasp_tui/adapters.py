@@ -137,6 +137,12 @@ def compat_from_decision(decision, objects: list[dict] | None = None) -> CompatD
     return data
 
 
+def _default_roles(skill: Skill) -> dict[str, str]:
+    """Frame role -> the object its schema names, for the roles the schema has."""
+    return {r: skill.schema.parameters[r].object for r in skill.frame_names
+            if r in skill.schema.parameters}
+
+
 def compat_from_skill(skill: Skill, objects: list[dict] | None = None) -> CompatData:
     """The plot data of one skill's first two local KMPs (its frames against each other).
 
@@ -154,7 +160,7 @@ def compat_from_skill(skill: Skill, objects: list[dict] | None = None) -> Compat
     a, b = names[:2]
     data = compat_from_kmps(skill.model.local(a), skill.model.local(b),
                             (f"{skill.name}.{a}", f"{skill.name}.{b}"))
-    roles = {r: skill.schema.parameters[r].object for r in names if r in skill.schema.parameters}
+    roles = _default_roles(skill)
     try:
         if skill.recordings and len(roles) == len(names):
             frames = skill_recording_frames(skill, skill.recordings[0].objects, roles)
@@ -189,8 +195,7 @@ def compat_from_parts(library: SkillLibrary, a: tuple[str, str], b: tuple[str, s
     for key, s, (_, f) in zip(names, skills, (a, b), strict=True):
         if not s.recordings or f not in s.schema.parameters:
             return data
-        roles = {r: s.schema.parameters[r].object for r in s.frame_names
-                 if r in s.schema.parameters}
+        roles = _default_roles(s)
         try:
             frames[key] = skill_recording_frames(s, s.recordings[0].objects, roles)[f]
         except KeyError:

@@ -203,7 +203,7 @@ def test_single_identity_frame_equals_plain_kmp_on_the_same_data():
     block = np.zeros((7, 7), bool)  # DEFAULTS["block_covariance"]: no cross-block terms
     for lo, hi in ((0, 3), (3, 6), (6, 7)):
         block[lo:hi, lo:hi] = True
-    sigma = np.where(block, sigma + 1e-9 * np.eye(7), 0.0) - 1e-9 * np.eye(7)
+    sigma = np.where(block, sigma, 0.0)
     kmp = KMP.from_reference(
         np.linspace(0, 1, 100), mu, sigma + 1e-9 * np.eye(7), length_scale=DEFAULTS["length_scale"]
     ).calibrated()

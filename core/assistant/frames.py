@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.perception.types import DetectedObject, Observation
-from core.robot.objects import GRASP_OPENING, GRASP_REACH, grasp_anchor, model_for
+from core.robot.objects import GRASP_OPENING, GRASP_REACH, ObjectModel, grasp_anchor, model_for
 from core.tpkmp import Frame
 from core.tpkmp.poses import quat_multiply, quat_to_matrix
 
@@ -40,20 +40,24 @@ an apple mean the same thing in their frames (and neither turns the wrist half a
 transferred to the other)."""
 
 
-def _height(label: str) -> float | None:
+def _model(label: str) -> ObjectModel | None:
+    """The catalogue entry of ``label``, or None for an object the catalogue does not know."""
     try:
-        return float(model_for(label).size[2])
+        return model_for(label)
     except KeyError:
         return None
+
+
+def _height(label: str) -> float | None:
+    m = _model(label)
+    return None if m is None else float(m.size[2])
 
 
 def anchor_offset(label: str) -> np.ndarray:
     """An object's anchored frame origin relative to its box centre, in its own axes (3,) m:
     its grasp anchor (:func:`core.robot.objects.grasp_anchor`); zero if unknown."""
-    try:
-        return np.array(grasp_anchor(model_for(label), GRASP_OPENING))
-    except KeyError:
-        return np.zeros(3)
+    m = _model(label)
+    return np.zeros(3) if m is None else np.array(grasp_anchor(m, GRASP_OPENING))
 
 
 def placements(schema) -> dict[str, str]:
@@ -74,10 +78,8 @@ def skill_convention(skill) -> str:
 
 def symmetry_yaws(label: str) -> list[float]:
     """The yaw offsets (rad) that map the object onto itself, for its catalogue symmetry."""
-    try:
-        sym = model_for(label).symmetry
-    except KeyError:
-        return [0.0]
+    m = _model(label)
+    sym = "none" if m is None else m.symmetry
     return {"z2": [0.0, np.pi], "z4": [0.0, np.pi / 2, np.pi, 3 * np.pi / 2]}.get(sym, [0.0])
 
 
@@ -86,19 +88,13 @@ def _yaw_quat(yaw: float) -> np.ndarray:
 
 
 def _symmetric_about_z(label: str) -> bool:
-    try:
-        return model_for(label).symmetry in ("z", "full")
-    except KeyError:
-        return False
+    m = _model(label)
+    return m is not None and m.symmetry in ("z", "full")
 
 
 def _canonical(label: str, quaternion: np.ndarray) -> np.ndarray:
     """Canonical orientation of a (possibly symmetric) upright object."""
-    try:
-        sym = model_for(label).symmetry
-    except KeyError:
-        return np.asarray(quaternion, float)
-    if sym in ("z", "full"):
+    if _symmetric_about_z(label):
         return np.array([0.0, 0.0, 0.0, 1.0])
     return np.asarray(quaternion, float)
 
