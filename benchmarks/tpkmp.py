@@ -24,6 +24,7 @@ import numpy as np
 from core.tpkmp import TPKMP, Frame
 from core.tpkmp.fusion import fuse_poses, local_to_world
 from core.tpkmp.kmp import KMP, block_system, kernel_matrix
+from core.tpkmp.model import fusion_floor
 from core.tpkmp.synthetic import pick_place_demos
 
 
@@ -75,9 +76,11 @@ def extended_precision_cov(kmp: KMP, phase: np.ndarray) -> np.ndarray:
 
 def fused(locals_: dict, model: TPKMP, frames: dict[str, Frame], phase: np.ndarray):
     mapped = []
+    floor = fusion_floor(model.hyper, len(model.frame_names))  # as TPKMP.predict does
     for name in model.frame_names:
         mean, cov = locals_[name].predict(phase)
-        mapped.append(local_to_world(frames[name], model.aux[name], mean, cov))
+        p, q, g, c = local_to_world(frames[name], model.aux[name], mean, cov)
+        mapped.append((p, q, g, c + floor))
     p, q, g, c = (np.stack(x) for x in zip(*mapped, strict=True))
     return fuse_poses(p, q, g, c, int(model.hyper["fusion_iterations"]))
 

@@ -31,7 +31,7 @@ from core.tpkmp.poses import (
 )
 from core.tpkmp.serial import check_array, check_version
 
-__all__ = ["DEFAULTS", "TPKMP"]
+__all__ = ["DEFAULTS", "TPKMP", "fusion_floor"]
 
 TPKMP_VERSION = 1
 
@@ -94,6 +94,17 @@ centre has a wrong mean, and even at a small responsibility its spread term infl
 variance where the demonstrations agree (measured, 6 seeds x 8 scenes, worst grasp / place error
 2.7 / 17.8 mm with it, 0.5 / 1.5 mm without).
 """
+
+
+def fusion_floor(hyper: dict, n_frames: int) -> np.ndarray:
+    """The covariance (7, 7) added to each frame's world prediction before the product (see
+    ``fusion_floor`` in :data:`DEFAULTS`); zero for a single frame."""
+    floor = np.zeros((7, 7))
+    if n_frames > 1:
+        pos_sd, rot_sd = hyper.get("fusion_floor", DEFAULTS["fusion_floor"])
+        floor[np.arange(3), np.arange(3)] = pos_sd**2
+        floor[np.arange(3, 6), np.arange(3, 6)] = rot_sd**2
+    return floor
 
 
 def _interp_rows(x: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -243,11 +254,7 @@ class TPKMP:
 
     def _mapped(self, frames: dict[str, Frame], phase: np.ndarray) -> list[tuple]:
         out = []
-        floor = np.zeros((7, 7))
-        if len(self.frame_names) > 1:
-            pos_sd, rot_sd = self.hyper.get("fusion_floor", DEFAULTS["fusion_floor"])
-            floor[np.arange(3), np.arange(3)] = pos_sd**2
-            floor[np.arange(3, 6), np.arange(3, 6)] = rot_sd**2
+        floor = fusion_floor(self.hyper, len(self.frame_names))
         for name in self.frame_names:
             if name not in frames:
                 raise KeyError(
