@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 
 import yaml
-from test_tui_support import library_with, wait_idle, wait_rows
+from test_tui_support import library_with, wait_detail, wait_idle, wait_rows
 
 from clasp_tui.adapters import skill_rows
 from clasp_tui.app import AppConfig, make_app
@@ -45,7 +45,7 @@ def test_export_rename_delete_and_plot(tmp_path):
             screen = app.screen
             assert isinstance(screen, LibraryScreen)
             assert screen.selected() == "pick_and_place"
-            assert "Pick up an object" in str(screen.query_one("#detail").render())
+            await wait_detail(pilot, "pick_and_place: Pick up an object")
             # export: one self-contained YAML that imports back
             await pilot.press("e")
             await wait_idle(pilot, app)

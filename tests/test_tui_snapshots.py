@@ -7,7 +7,14 @@ Update with ``pytest tests/test_tui_snapshots.py --snapshot-update`` and look at
 from __future__ import annotations
 
 import numpy as np
-from test_tui_support import library_with, synthetic_skill, type_line, wait_idle, wait_rows
+from test_tui_support import (
+    library_with,
+    synthetic_skill,
+    type_line,
+    wait_detail,
+    wait_idle,
+    wait_rows,
+)
 
 from clasp_tui.adapters import CompatData
 from clasp_tui.app import AppConfig, make_app
@@ -74,6 +81,7 @@ def test_library_screen(snap_compare, tmp_path):
         await pilot.press("f2")
         await pilot.pause(0.2)
         await wait_rows(pilot, 2)
+        await wait_detail(pilot, "pick_and_place: Pick up")  # loaded off the UI thread
         # the table measures its columns on idle: wait until its width is settled (under load a
         # snapshot once caught the columns before they were widened to their content)
         table, prev = pilot.app.screen.query_one("DataTable"), -1

@@ -106,6 +106,15 @@ async def wait_rows(pilot, n: int, timeout: float = 30.0) -> None:
     await pilot.pause(0.1)
 
 
+async def wait_detail(pilot, text: str, timeout: float = 30.0) -> None:
+    """Pause until the library screen's detail pane (loaded off the UI thread) shows ``text``."""
+    t0 = time.monotonic()
+    while text not in str(pilot.app.screen.query_one("#detail").render()):
+        if time.monotonic() - t0 > timeout:
+            raise TimeoutError(f"detail {text!r} not shown")
+        await pilot.pause(0.05)
+
+
 def test_synthetic_skill_round_trips_through_a_library(tmp_path):
     lib = library_with(tmp_path / "lib", names=("pick_and_place",))
     s = lib.load("pick_and_place")

@@ -119,15 +119,23 @@ class LibraryScreen(Screen):
     def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
         if event.row_key is None or event.row_key.value is None:
             return
+        self._describe(str(event.row_key.value))
+
+    @work(thread=True, exclusive=True, group="library-detail", exit_on_error=False)
+    def _describe(self, name: str) -> None:
+        """Load the highlighted skill off the UI thread (a big model takes a while to read)."""
         try:
-            s = self.library.load(str(event.row_key.value))
+            s = self.library.load(name)
+            text = (f"{s.name}: {s.explanation}\nexample: {s.schema.example_usage}\n"
+                    f"phases: {' > '.join(s.schema.phases())} · frames: "
+                    f"{', '.join(s.frame_names)} · duration {s.duration:.1f} s")
         except Exception as exc:
-            self.query_one("#detail", Static).update(f"cannot load: {exc}")
-            return
-        self.query_one("#detail", Static).update(
-            f"{s.name}: {s.explanation}\nexample: {s.schema.example_usage}\n"
-            f"phases: {' > '.join(s.schema.phases())} · frames: {', '.join(s.frame_names)} · "
-            f"duration {s.duration:.1f} s")
+            text = f"cannot load {name}: {exc}"
+        self.app.call_from_thread(self._show_detail, name, text)
+
+    def _show_detail(self, name: str, text: str) -> None:
+        if self.selected() == name:  # the cursor may have moved on while the skill loaded
+            self.query_one("#detail", Static).update(text)
 
     # ------------------------------------------------------------------ actions
     # Library writes and model loads take seconds on big skills: each runs as a core job.
