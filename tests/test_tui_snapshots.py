@@ -82,15 +82,6 @@ def test_library_screen(snap_compare, tmp_path):
         await pilot.pause(0.2)
         await wait_rows(pilot, 2)
         await wait_detail(pilot, "pick_and_place: Pick up")  # loaded off the UI thread
-        # the table measures its columns on idle: wait until its width is settled (under load a
-        # snapshot once caught the columns before they were widened to their content)
-        table, prev = pilot.app.screen.query_one("DataTable"), -1
-        for _ in range(60):
-            width = table.virtual_size.width
-            if width == prev and width > 80:
-                break
-            prev = width
-            await pilot.pause(0.1)
 
     assert snap_compare(_app(tmp_path), terminal_size=SIZE, run_before=run_before)
 

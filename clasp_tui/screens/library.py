@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import ClassVar
 
+from rich.cells import cell_len
 from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
@@ -17,6 +18,8 @@ from textual.widgets import DataTable, Footer, Header, Input, Label, Static
 from clasp_tui.adapters import SkillRow, compat_from_skill, skill_rows
 
 __all__ = ["LibraryScreen", "RenameScreen"]
+
+COLUMNS = ("skill", "schema", "frames", "demos", "provenance")
 
 
 class RenameScreen(ModalScreen[str | None]):
@@ -66,11 +69,17 @@ class LibraryScreen(Screen):
         yield Footer()
 
     def on_mount(self) -> None:
-        table = self.query_one(DataTable)
-        for col in ("skill", "schema", "frames", "demos", "provenance"):
-            table.add_column(col, key=col)
+        self._set_columns([])
         self.reload()
-        table.focus()
+        self.query_one(DataTable).focus()
+
+    def _set_columns(self, cells: list[tuple[str, ...]]) -> None:
+        """(Re)create the columns with widths measured here: the table's own measuring runs
+        on idle, and under load a screen was once drawn before it had run."""
+        table = self.query_one(DataTable)
+        table.clear(columns=True)
+        for k, col in enumerate(COLUMNS):
+            table.add_column(col, key=col, width=max(cell_len(c[k]) for c in [COLUMNS, *cells]))
 
     @property
     def library(self):
@@ -100,11 +109,11 @@ class LibraryScreen(Screen):
 
     def on_library_screen_rows(self, message: Rows) -> None:
         table = self.query_one(DataTable)
-        table.clear()
-        for r in message.rows:
-            schema = r.schema if not r.error else f"[broken] {r.error}"
-            table.add_row(r.name, _cut(schema, 38), r.frames, str(r.demos), _cut(r.provenance, 36),
-                          key=r.name)
+        cells = [(r.name, _cut(r.schema if not r.error else f"[broken] {r.error}", 38), r.frames,
+                  str(r.demos), _cut(r.provenance, 36)) for r in message.rows]
+        self._set_columns(cells)
+        for r, row in zip(message.rows, cells, strict=True):
+            table.add_row(*row, key=r.name)
         self.query_one("#detail", Static).update(
             f"{len(message.rows)} skills in {self.library.root}" if message.rows else
             f"no skills yet in {self.library.root}: type 'teach' in the chat to show one")
