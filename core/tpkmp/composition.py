@@ -8,10 +8,20 @@ from core.tpkmp.compatibility import compatibility
 from core.tpkmp.kmp import KMP
 from core.tpkmp.model import TPKMP
 
-__all__ = ["compose", "retime"]
+__all__ = ["compose", "governance", "retime"]
 
 FREE_STD = 1.0
 """Std (m, rad) given to a retimed KMP where it holds still: it expresses no constraint there."""
+
+GOVERN_SPREAD = 0.02
+"""Phase width of the ramp with which a KMP's governance of a block fades in and out."""
+
+BLOCKS = {"position": (0, 1, 2), "orientation": (3, 4, 5)}
+"""The compared dimensions of each block (see :mod:`core.tpkmp.compatibility`)."""
+
+CERTAIN = {"position": 0.01, "orientation": 0.1}
+"""Largest std (m, rad) of a block a KMP governs: a loose KMP winning against a looser one
+(0.4 against 2 rad, in transit) says nothing worth enforcing."""
 
 
 def retime(kmp: KMP, u_knots, s_knots, free: tuple[float, float] | None = None) -> KMP:
@@ -49,6 +59,80 @@ def retime(kmp: KMP, u_knots, s_knots, free: tuple[float, float] | None = None) 
                               cov_scale=kmp.cov_scale)
 
 
+def governance(report, names: tuple[str, str], spread: float = GOVERN_SPREAD) -> dict:
+    """Where each of two fused KMPs governs a block, as weights in [0, 1] over the phase.
+
+    The compatibility rule (:mod:`core.tpkmp.compatibility`) lets one KMP dominate a block when
+    it wins some dimension and the other wins none: the other may *tie*, e.g. both certain about
+    the height because the table fixes it in every frame. A plain product of Gaussians then
+    averages the tied dimension between the two skills (the grasp height of one skill's object
+    and the other's); governance settles such ties:
+
+    * inside a block ``a`` dominates and is itself certain of (:data:`CERTAIN`), ``a`` decides
+      every dimension of it (the gripper goes with the position block);
+    * the orientation is the grasping part's (``a``, the first) wherever ``a`` governs the
+      position, and wherever both are certain of it and neither dominates: the hand turns to
+      the object it is sent to, and from the grasp on its turn is what holds the object; the
+      placing skill's turn was taught for another object in another grasp. (A cracker-box grasp
+      fused with an apple skill, whose hand yaw is world-fixed and so as "certain" in the plate
+      frame, otherwise closed the fingers at the average of the two yaws, on the box's top, or
+      turned the hand only as it arrived.) ``b`` keeps the orientation where it governs the
+      position and dominates the orientation.
+
+    The weight of ``a`` on a block is 1 where ``a`` governs it, falls off with a Gaussian of
+    width ``spread`` (phase) into the samples nobody governs and is 0 where ``b`` does; a light
+    smoothing makes a direct hand-over a cross-fade.
+
+    Parameters
+    ----------
+    report : CompatibilityReport
+        Of the two KMPs, in this order.
+    names : (str, str)
+        Frame names of ``a`` and ``b`` in the composed model.
+
+    Returns
+    -------
+    dict
+        ``{"phase": [S], "weights": {name: {"position": [S], "orientation": [S]}}}`` (plain
+        lists: it is stored in the model's ``hyper``).
+    """
+    s = np.asarray(report.phase, float)
+    diff = report.std_b - report.std_a
+    wins = {0: diff > report.tau, 1: -diff > report.tau}
+    dims = list(report.dims)
+    sd = (report.std_a, report.std_b)
+    own: dict[str, list[np.ndarray]] = {}
+    for block, members in BLOCKS.items():
+        cols = [k for k, d in enumerate(dims) if d in members]
+        if not cols:
+            own[block] = [np.zeros(len(s), bool)] * 2
+            continue
+        sure = [sd[me][:, cols].max(axis=1) <= CERTAIN[block] for me in (0, 1)]
+        own[block] = [wins[me][:, cols].any(axis=1) & ~wins[1 - me][:, cols].any(axis=1)
+                      & sure[me] for me in (0, 1)]
+        if block == "orientation":
+            tie = ~wins[0][:, cols].any(axis=1) & ~wins[1][:, cols].any(axis=1)
+            grasping = own["position"][0] | (tie & sure[0] & sure[1])
+            own[block] = [own[block][0] | grasping, own[block][1] & ~grasping]
+    out: dict = {"phase": s.tolist(), "weights": {n: {} for n in names}}
+    for block, mine in own.items():
+        for me, name in enumerate(names):
+            out["weights"][name][block] = _weight(s, mine[me], mine[1 - me], spread).tolist()
+    return out
+
+
+def _weight(s: np.ndarray, mine: np.ndarray, theirs: np.ndarray, spread: float) -> np.ndarray:
+    """1 on ``mine``, a Gaussian fall-off into the samples nobody governs, 0 on ``theirs``;
+    smoothed (half the spread) so that a direct hand-over is a cross-fade, not a step."""
+    w = np.zeros(len(s))
+    if not mine.any():
+        return w
+    gap = np.abs(s[:, None] - s[mine][None, :]).min(axis=1)
+    w = np.where(theirs, 0.0, np.exp(-0.5 * (gap / spread) ** 2))
+    kernel = np.exp(-0.5 * ((s[:, None] - s[None, :]) / (0.5 * spread)) ** 2)
+    return kernel @ w / kernel.sum(axis=1)
+
+
 def _unique(names: list[str]) -> list[str]:
     out: list[str] = []
     for n in names:
@@ -60,7 +144,8 @@ def _unique(names: list[str]) -> list[str]:
 
 
 def compose(parts: list[tuple[TPKMP, str]], names: list[str] | None = None,
-            warps: list | None = None, duration: float | None = None) -> TPKMP:
+            warps: list | None = None, duration: float | None = None,
+            govern: bool = True) -> TPKMP:
     """A TP-KMP whose frames are one chosen frame of each source.
 
     The result is an ordinary TP-KMP (predicts, serialises, composes again). Compatibility is
@@ -81,6 +166,10 @@ def compose(parts: list[tuple[TPKMP, str]], names: list[str] | None = None,
         e.g. a skill demonstrated with the object already in the hand after another's grasp.
     duration : float, optional
         Execution time of the result; default the mean of the sources'.
+    govern : bool
+        For two parts, record :func:`governance` in ``hyper["governance"]``: the prediction
+        then settles ties inside a block in favour of the KMP that dominates it. False keeps
+        the plain product of Gaussians.
 
     Returns
     -------
@@ -110,6 +199,8 @@ def compose(parts: list[tuple[TPKMP, str]], names: list[str] | None = None,
     )
     if len(parts) == 2:
         model.composition_report = compatibility(kmps[0], kmps[1])
+        if govern:
+            model.hyper["governance"] = governance(model.composition_report, tuple(names))
     else:
         model.composition_report = [
             (names[i], names[j], compatibility(kmps[i], kmps[j]))

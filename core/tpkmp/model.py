@@ -107,6 +107,30 @@ def fusion_floor(hyper: dict, n_frames: int) -> np.ndarray:
     return floor
 
 
+GOVERN_GAIN = 1.0e4
+"""Variance factor by which a frame yields a block another frame governs (std x 100)."""
+
+_GOVERNED_DIMS = {"position": [0, 1, 2, 6], "orientation": [3, 4, 5]}
+
+
+def _yield(cov: np.ndarray, gov: dict | None, name: str, phase: np.ndarray) -> np.ndarray:
+    """``cov`` (T, 7, 7) of frame ``name`` scaled up where another frame governs a block (see
+    :func:`core.tpkmp.composition.governance`): by ``1 + GOVERN_GAIN w`` for the other's weight
+    ``w`` in [0, 1]; unchanged without governance."""
+    if not gov or name not in gov.get("weights", {}):
+        return cov
+    s = np.asarray(gov["phase"], float)
+    scale = np.ones(cov.shape[:2])
+    for other, blocks in gov["weights"].items():
+        if other == name:
+            continue
+        for block, dims in _GOVERNED_DIMS.items():
+            w = np.interp(phase, s, np.asarray(blocks.get(block, np.zeros(len(s))), float))
+            scale[:, dims] += GOVERN_GAIN * w[:, None]
+    root = np.sqrt(scale)
+    return cov * root[:, :, None] * root[:, None, :]
+
+
 def _interp_rows(x: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Rows of ``x`` (H, D) at fractional indices ``idx`` (n,), linear; returns (n, D)."""
     lo = np.clip(np.floor(idx).astype(int), 0, len(x) - 1)
@@ -263,7 +287,7 @@ class TPKMP:
                 )
             mean, cov = self.kmps[name].predict(phase)
             p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
-            out.append((p, q, g, c + floor))
+            out.append((p, q, g, _yield(c + floor, self.hyper.get("governance"), name, phase)))
         return out
 
     def predict_locals(
