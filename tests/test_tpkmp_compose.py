@@ -117,9 +117,9 @@ def test_a_tied_dimension_follows_the_kmp_that_governs_its_block():
     governed = compose([(pick, "object"), (place, "target")])
     rep = governed.composition_report
     assert rep.compatible  # the height ties everywhere: Eq. 1 alone does not object
-    # the regions meet at s = 0.5 without a transit: a cross-fade of +-0.04 there
-    a_rows = (rep.owner == "a") & (rep.phase < 0.46)
-    b_rows = (rep.owner == "b") & (rep.phase > 0.54)
+    # the regions meet at s = 0.5 without a transit: a cross-fade of about +-0.1 there
+    a_rows = (rep.owner == "a") & (rep.phase < 0.38)
+    b_rows = (rep.owner == "b") & (rep.phase > 0.62)
     assert a_rows.sum() > 0.3 * len(rep.phase) and b_rows.sum() > 0.3 * len(rep.phase)
     z_plain = plain.predict(level, rep.phase).position[:, 2]
     z = governed.predict(level, rep.phase).position[:, 2]
@@ -127,9 +127,9 @@ def test_a_tied_dimension_follows_the_kmp_that_governs_its_block():
     assert np.abs(z_plain[a_rows | b_rows] - 0.13).max() < 2e-3
     # ... governance gives each region the height of the KMP that dominates its block
     assert np.abs(z[a_rows] - 0.10).max() < 1e-3 and np.abs(z[b_rows] - 0.16).max() < 1e-3
-    # and hands over as a cross-fade: no step between samples (0.005 phase) above 15 % of the
+    # and hands over as a cross-fade: no step between samples (0.005 phase) above 10 % of the
     # height difference (a switch would be one step of 100 %)
-    assert np.abs(np.diff(z)).max() < 0.15 * 0.06
+    assert np.abs(np.diff(z)).max() < 0.1 * 0.06
     back = TPKMP.from_dict(yaml.safe_load(yaml.safe_dump(governed.to_dict())))
     assert np.abs(back.predict(level, rep.phase).position - governed.predict(
         level, rep.phase).position).max() < 1e-12
@@ -147,7 +147,7 @@ def test_the_grasping_part_turns_the_hand_where_it_governs_the_position():
     plain = compose([(pick, "object"), (place, "target")], govern=False)
     governed = compose([(pick, "object"), (place, "target")])
     rep = governed.composition_report
-    rows = (rep.owner == "a") & (rep.phase < 0.45)
+    rows = (rep.owner == "a") & (rep.phase < 0.38)  # clear of the cross-fade at s = 0.5
     assert rows.sum() > 0.3 * len(rep.phase)
     want = pick.predict_locals({**FRAMES, **spare}, rep.phase)["object"][0][rows, 3:6]
     other = place.predict_locals({**FRAMES, **spare}, rep.phase)["target"][0][rows, 3:6]

@@ -13,8 +13,15 @@ __all__ = ["compose", "governance", "retime"]
 FREE_STD = 1.0
 """Std (m, rad) given to a retimed KMP where it holds still: it expresses no constraint there."""
 
-GOVERN_SPREAD = 0.02
-"""Phase width of the ramp with which a KMP's governance of a block fades in and out."""
+GOVERN_SPREAD = 0.04
+"""Phase width of the ramp with which a KMP's governance of a block fades in and out (0.02
+lifted the ring to the insert skill's approach height so abruptly that joint 4 of the folded
+arm hit its velocity limit in 3 of 5 trials of the insert suite's no-symmetry variant; 0.04: 1
+of 5; the composition suite is 16/16 with both)."""
+
+SMOOTH = 1.0
+"""Width, in units of the spread, of the smoothing that turns a direct hand-over into a
+cross-fade."""
 
 BLOCKS = {"position": (0, 1, 2), "orientation": (3, 4, 5)}
 """The compared dimensions of each block (see :mod:`core.tpkmp.compatibility`)."""
@@ -123,13 +130,13 @@ def governance(report, names: tuple[str, str], spread: float = GOVERN_SPREAD) ->
 
 def _weight(s: np.ndarray, mine: np.ndarray, theirs: np.ndarray, spread: float) -> np.ndarray:
     """1 on ``mine``, a Gaussian fall-off into the samples nobody governs, 0 on ``theirs``;
-    smoothed (half the spread) so that a direct hand-over is a cross-fade, not a step."""
+    smoothed (:data:`SMOOTH`) so that a direct hand-over is a cross-fade, not a step."""
     w = np.zeros(len(s))
     if not mine.any():
         return w
     gap = np.abs(s[:, None] - s[mine][None, :]).min(axis=1)
     w = np.where(theirs, 0.0, np.exp(-0.5 * (gap / spread) ** 2))
-    kernel = np.exp(-0.5 * ((s[:, None] - s[None, :]) / (0.5 * spread)) ** 2)
+    kernel = np.exp(-0.5 * ((s[:, None] - s[None, :]) / (SMOOTH * spread)) ** 2)
     return kernel @ w / kernel.sum(axis=1)
 
 
