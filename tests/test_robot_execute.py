@@ -1,10 +1,13 @@
-"""Execution safety: workspace refusal, contact-force stop, cancellation, progress."""
+"""Execution safety: workspace refusal, contact-force stop, cancellation, progress, speed
+limits."""
 
 import numpy as np
+import pytest
 
 from core.robot import execute as ex
 from core.robot.execute import execute_trajectory, waypoint_trajectory
 from core.robot.world import World
+from core.tpkmp.poses import quat_multiply
 
 
 def test_workspace_violation_is_refused_before_moving():
@@ -61,3 +64,34 @@ def test_speed_limit_stretches_only_the_samples_that_are_too_fast():
     assert out[0] == 0.0
     slow = ex.speed_limited(t, p * 0.01, np.tile([0.0, 0.0, 0.0, 1.0], (5, 1)))
     np.testing.assert_allclose(slow, t)  # already slow enough: untouched
+
+
+def test_the_speed_override_slows_a_move_the_joints_cannot_follow():
+    # 2 rad of yaw and 15 cm in 0.8 s: the TCP limits are off, so only the override can help
+    results = {}
+    for override in (False, True):
+        with World() as world:
+            p0, q0 = world.arm.tcp_pose()
+            q1 = quat_multiply(np.array([0.0, 0.0, np.sin(1.0), np.cos(1.0)]), q0)
+            goal = p0 + [0.0, 0.15, 0.0]
+            traj = waypoint_trajectory(p0, q0, [(goal, q1, 0.08, 0.8), (goal, q1, 0.08, 0.5)])
+            results[override] = execute_trajectory(world, *traj, max_speed=None,
+                                                   override=override)
+            if override:
+                assert np.linalg.norm(world.arm.tcp_pose()[0] - goal) < 0.005
+    assert not results[False].ok and "joint 7 velocity" in results[False].reason
+    assert results[False].slowest_rate == 1.0
+    fast, slowed = results[False], results[True]
+    assert slowed.ok and slowed.slowest_rate < 0.8 and slowed.duration > fast.duration
+
+
+def test_override_rate_follows_the_joint_load():
+    assert ex.override_rate(1.0, 0.5) == 1.0 and ex.override_rate(1.0, 0.75) == 1.0
+    rate, steps = 1.0, 0
+    while rate > ex.OVERRIDE_MIN:  # at 95 % of a limit: down to the minimum in 16 steps
+        rate, steps = ex.override_rate(rate, 0.95), steps + 1
+    assert steps in (16, 17) and rate == ex.OVERRIDE_MIN  # 0.05 per 1 ms step
+    # at 85 % the rate aims at 0.6: it falls fast from above and climbs slowly from below
+    assert ex.override_rate(1.0, 0.85) == pytest.approx(0.95)
+    assert ex.override_rate(0.5, 0.85) == pytest.approx(0.502)
+    assert ex.override_rate(0.599, 0.85) == pytest.approx(0.6)

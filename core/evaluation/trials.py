@@ -160,7 +160,8 @@ def _execute(spec: dict) -> dict:
         out["execution"] = {"ok": bool(res.ok), "reason": res.reason,
                             "tracking_error_max_mm": round(res.tracking_error_max * 1000, 1),
                             "max_contact_force": round(res.max_contact_force, 1),
-                            "duration": round(res.duration, 2)}
+                            "duration": round(res.duration, 2),
+                            "slowest_rate": round(res.slowest_rate, 2)}
         if spec.get("check") == "placed":
             roles = list(bindings)
             if not res.ok:

@@ -61,6 +61,8 @@ class ExecutionResult:
         Largest robot contact force seen (N).
     cancelled : bool
         ``should_stop()`` ended the execution.
+    slowest_rate : float
+        Lowest rate of the joint-speed override (1: never engaged; see :func:`override_rate`).
     """
 
     ok: bool
@@ -72,6 +74,7 @@ class ExecutionResult:
     wall_time: float = 0.0
     max_contact_force: float = 0.0
     cancelled: bool = False
+    slowest_rate: float = 1.0
 
     @property
     def real_time_factor(self) -> float:
@@ -192,7 +195,8 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
                        approach_speed: float = 0.25,
                        controller: CartesianImpedance | None = None,
                        max_speed: float | None = MAX_SPEED,
-                       max_rate: float = MAX_RATE) -> ExecutionResult:
+                       max_rate: float = MAX_RATE,
+                       override: bool = True) -> ExecutionResult:
     """Follow a TCP trajectory with Cartesian impedance control.
 
     Parameters
@@ -221,6 +225,9 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     max_speed, max_rate : float
         Speed limits (m/s, rad/s) enforced by slowing the trajectory down
         (:func:`speed_limited`); ``max_speed=None`` follows the timing as given.
+    override : bool
+        Slow the reference down online while a joint nears its speed limit
+        (:func:`override_rate`); False follows the timing regardless.
 
     Returns
     -------
@@ -255,31 +262,39 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     reason = "completed"
     ok = True
     cancelled = False
-    for k in range(n):
+    vlim = arm.velocity_limit[:7]
+    rate, r, step, slowest = 1.0, 0.0, 0, 1.0
+    while r < n:
+        k = int(r)
         imp.target_position = pos[k]
         imp.target_rotation = rot[k]
-        imp.target_twist = twist[k]
+        imp.target_twist = rate * twist[k]
         g = grip[k]
         if last_grip is None or (g < 0.04) != (last_grip < 0.04) or abs(g - last_grip) > 1e-3:
             arm.set_gripper(g)
             last_grip = g
         world.step(1)
+        step += 1
+        if override:
+            rate = override_rate(rate, float(np.max(np.abs(arm.dq[:7]) / vlim)))
+        slowest = min(slowest, rate)
+        r += rate
         ex, ey, ez, ea, eb, ec = imp.error
         e = math.sqrt(ex * ex + ey * ey + ez * ez)
         if k >= n_app:
             err_max = max(err_max, e)
             ang_max = max(ang_max, math.sqrt(ea * ea + eb * eb + ec * ec))
-        if k % _MONITOR_EVERY:
+        if step % _MONITOR_EVERY:
             continue
         forces = contact_forces(world)
         fault = _check_safety(world, e, forces)
         if forces:
             f_max = max(f_max, forces[0][0])
         if fault:
-            reason, ok = f"safety stop at t = {k * DT:.2f} s: {fault}", False
+            reason, ok = f"safety stop at t = {step * DT:.2f} s: {fault}", False
             break
         if should_stop is not None and should_stop():
-            reason, ok, cancelled = f"cancelled at t = {k * DT:.2f} s", False, True
+            reason, ok, cancelled = f"cancelled at t = {step * DT:.2f} s", False, True
             break
         if progress is not None and _time.perf_counter() - last_report >= 0.1:
             progress(k / n)
@@ -294,7 +309,29 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         if progress is not None:
             progress(1.0)
     return ExecutionResult(ok, reason, err_max, final, ang_max, world.time - sim0,
-                           _time.perf_counter() - wall0, f_max, cancelled)
+                           _time.perf_counter() - wall0, f_max, cancelled, slowest)
+
+
+OVERRIDE_FROM, OVERRIDE_TO = 0.75, 0.95
+"""Joint speed (fraction of the joint's limit) at which the reference starts to slow down, and
+at which it is slowed to :data:`OVERRIDE_MIN`."""
+OVERRIDE_MIN = 0.2
+"""Slowest reference rate of the speed override (fraction of real time)."""
+
+
+def override_rate(rate: float, load: float) -> float:
+    """Next rate (fraction of real time) at which the reference advances, given the fastest
+    joint's speed as a fraction ``load`` of its limit.
+
+    A speed override, as on an industrial controller: the Cartesian limits of
+    :func:`speed_limited` cannot see a folded elbow that needs 2 rad/s for 0.5 m/s at the hand,
+    so the reference slows down (within 20 ms) while a joint runs above 75 % of its limit, to
+    20 % of real time at 95 %, and recovers to full speed over about half a second. The path is
+    unchanged; only its timing stretches.
+    """
+    want = float(np.clip(1.0 - (1.0 - OVERRIDE_MIN) * (load - OVERRIDE_FROM)
+                         / (OVERRIDE_TO - OVERRIDE_FROM), OVERRIDE_MIN, 1.0))
+    return max(want, rate - 0.05) if want < rate else min(want, rate + 0.002)
 
 
 def _check_safety(world: World, tracking_error: float,
