@@ -74,8 +74,10 @@ def test_composed_skill_serialises_and_composes_again():
     assert np.abs(a.covariance - b.covariance).max() <= 1e-12
     again = compose([(back, "object_2"), (skill("shelf", True, 0.2), "shelf")], names=["x", "y"])
     assert again.frame_names == ["x", "y"] and again.composition_report.compatible
+    assert set(again.hyper["governance"]["weights"]) == {"x", "y"}  # not the source's
     three = compose([(model, "object"), (model, "object_2"), (pick, "spare")])
     assert three.frame_names == ["object", "object_2", "spare"]
+    assert "governance" not in three.hyper  # two parts only; the source's is dropped
     assert [(i, j) for i, j, _ in three.composition_report] == [
         ("object", "object_2"),
         ("object", "spare"),

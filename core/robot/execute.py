@@ -329,8 +329,8 @@ def override_rate(rate: float, load: float) -> float:
     20 % of real time at 95 %, and recovers to full speed over about half a second. The path is
     unchanged; only its timing stretches.
     """
-    want = float(np.clip(1.0 - (1.0 - OVERRIDE_MIN) * (load - OVERRIDE_FROM)
-                         / (OVERRIDE_TO - OVERRIDE_FROM), OVERRIDE_MIN, 1.0))
+    want = 1.0 - (1.0 - OVERRIDE_MIN) * (load - OVERRIDE_FROM) / (OVERRIDE_TO - OVERRIDE_FROM)
+    want = min(1.0, max(OVERRIDE_MIN, want))  # plain floats: this runs at every 1 ms step
     return max(want, rate - 0.05) if want < rate else min(want, rate + 0.002)
 
 

@@ -75,8 +75,8 @@ def governance(report, names: tuple[str, str], spread: float = GOVERN_SPREAD) ->
     averages the tied dimension between the two skills (the grasp height of one skill's object
     and the other's); governance settles such ties:
 
-    * inside a block ``a`` dominates and is itself certain of (:data:`CERTAIN`), ``a`` decides
-      every dimension of it (the gripper goes with the position block);
+    * inside a block that ``a`` dominates and is certain of (:data:`CERTAIN`), ``a`` decides
+      every dimension (the gripper goes with the position block);
     * the orientation is the grasping part's (``a``, the first) wherever ``a`` governs the
       position, and wherever both are certain of it and neither dominates: the hand turns to
       the object it is sent to, and from the grasp on its turn is what holds the object; the
@@ -194,6 +194,7 @@ def compose(parts: list[tuple[TPKMP, str]], names: list[str] | None = None,
     if len(names) != len(parts) or len(set(names)) != len(names):
         raise ValueError(f"names: need {len(parts)} distinct names, got {names}")
     hyper = dict(parts[0][0].hyper)
+    hyper.pop("governance", None)  # a composed source's own, for its own frames
     hyper["composed_from"] = [
         {"frame": frame, "duration": float(model.duration)} for model, frame in parts
     ]

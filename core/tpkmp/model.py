@@ -287,7 +287,7 @@ class TPKMP:
                 )
             mean, cov = self.kmps[name].predict(phase)
             p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
-            out.append((p, q, g, _yield(c + floor, self.hyper.get("governance"), name, phase)))
+            out.append((p, q, g, c + floor))
         return out
 
     def predict_locals(
@@ -308,7 +308,8 @@ class TPKMP:
         return out
 
     def predict(self, frames: dict[str, Frame], phase=None) -> Trajectory:
-        """Fused trajectory for the current frames.
+        """Fused trajectory for the current frames (a composed model's governance, see
+        :func:`core.tpkmp.composition.governance`, scales each frame's covariance first).
 
         Parameters
         ----------
@@ -324,7 +325,9 @@ class TPKMP:
             Naming a missing frame.
         """
         phase = self._phase(phase)
-        mapped = self._mapped(frames, phase)
+        gov = self.hyper.get("governance")
+        mapped = [(p, q, g, _yield(c, gov, name, phase)) for name, (p, q, g, c)
+                  in zip(self.frame_names, self._mapped(frames, phase), strict=True)]
         p, q, g, c = (np.stack(x) for x in zip(*mapped, strict=True))
         pos, quat, grip, cov = fuse_poses(p, q, g, c, int(self.hyper.get("fusion_iterations", 3)))
         return Trajectory(phase, pos, continuous(quat), grip, cov, self.duration)
