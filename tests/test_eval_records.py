@@ -44,3 +44,21 @@ def test_paper_figures_match_the_paper():
     assert round(rate(*PAPER["pose_vision"][:2]), 1) == 79.3
     assert round(rate(*PAPER["insert"][:2]), 1) == 73.3
     assert rate(0, 0) == 0.0
+
+
+def test_a_refused_composition_counts_against_the_paper_the_way_a_user_meets_it():
+    from core.evaluation.report import _markdown
+
+    row = {"successes": 16, "trials": 16, "rate": 100.0, "failures": {}, "compatible": 14,
+           "successes_when_compatible": 14,
+           "compatibility": {f"p{k}": {"compatible": k >= 2} for k in range(16)}}
+    meta = {"date": "d", "commit": "c", "platform": "p", "cpu_count": 2, "processor": "x",
+            "python": "3.11", "pour_pair": {"source": "s", "target": "t"}, "seed": 0,
+            "demonstrations": 4, "partial": ""}
+    text = _markdown({"composition": row}, meta, {}, "paper")
+    assert "refused: p0, p1" in text
+    below = text.split("## Where CLASP is below the paper")[1]
+    assert "87.5% (14/16) vs the paper's 100.0% (16/16)" in below
+    assert "Nowhere" not in below
+    row.update(compatible=16, compatibility={"p0": {"compatible": True}})
+    assert "Nowhere" in _markdown({"composition": row}, meta, {}, "paper")

@@ -88,6 +88,12 @@ def _paper(key: str) -> str:
     return f"{rate(k, n):.1f}% ({k}/{n})"
 
 
+def _refused(row: dict) -> list[str]:
+    """The groups whose composition the compatibility check refused."""
+    return [g for g, info in (row.get("compatibility") or {}).items()
+            if isinstance(info, dict) and info.get("compatible") is False]
+
+
 def _failures(row: dict) -> str:
     f = row.get("failures") or {}
     return "; ".join(f"{v} x {k}" for k, v in sorted(f.items(), key=lambda kv: -kv[1])) or "none"
@@ -202,6 +208,10 @@ def _markdown(doc: dict, meta: dict, figs: dict[str, Path], name: str) -> str:
                  "request(s) not served by the right skill" if key == "gap" else _failures(row))
         if key in ("composition", "insert") and "compatible" in row:
             fails += f"; compatibility check held for {row['compatible']}/{row['trials']}"
+            refused = _refused(row)
+            if refused:
+                fails += (f" ({row.get('successes_when_compatible', '?')} of those succeeded; "
+                          f"refused: {', '.join(refused)})")
         lines.append(f"| {title} | {_paper(key)} | {_cell(row)} | {fails} |")
     extra = []
     if "pose_vision" in doc:
@@ -244,8 +254,18 @@ def _markdown(doc: dict, meta: dict, figs: dict[str, Path], name: str) -> str:
     lines += ["", "## Where CLASP is below the paper, and why", ""]
     below = [k for k in TITLES if k in doc and doc[k].get("trials")
              and doc[k]["rate"] < rate(*PAPER[k][:2]) - 1e-9]
-    if not below:
+    refusals = {k: _refused(doc[k]) for k in ("composition", "insert") if k in doc}
+    if not below and not any(refusals.values()):
         lines.append("Nowhere: every experiment run is at or above the paper's figure.")
+    for k, refused in refusals.items():
+        row = doc[k]
+        if refused and row.get("trials"):
+            ok = row.get("successes_when_compatible", 0)
+            lines.append(
+                f"- **{TITLES[k]}**, counted the way a user meets it (a refused composition is "
+                f"not executed): {100 * ok / row['trials']:.1f}% ({ok}/{row['trials']}) vs the "
+                f"paper's {_paper(k)}. The compatibility check refused {', '.join(refused)}; "
+                f"run anyway, the physics judged {row['successes']}/{row['trials']} successful.")
     for k in below:
         row = doc[k]
         why = (f"{row['trials'] - row['successes']} missed gap(s)" if k == "gap"
