@@ -27,13 +27,14 @@ TITLES = {"object": "Object generalisation (pick, 5 x 5 objects)",
 
 
 def machine_info() -> dict:
-    """Date (UTC), commit (``git rev-parse HEAD``; "+dirty" if the tree has changes) and machine."""
+    """Date (UTC), commit (``git rev-parse HEAD``, marked if files outside ``docs/`` have
+    uncommitted changes: the reports themselves do not count) and machine."""
     root = Path(__file__).resolve().parents[2]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                                 text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True,
-                               text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", ":(exclude)docs"],
+                               cwd=root, capture_output=True, text=True, check=True).stdout.strip()
         commit += " (+ uncommitted changes)" if dirty else ""
     except (OSError, subprocess.CalledProcessError):
         commit = "unknown"
