@@ -308,8 +308,11 @@ class TPKMP:
         return out
 
     def predict(self, frames: dict[str, Frame], phase=None) -> Trajectory:
-        """Fused trajectory for the current frames (a composed model's governance, see
-        :func:`core.tpkmp.composition.governance`, scales each frame's covariance first).
+        """Fused trajectory for the current frames.
+
+        A composed model's governance (:func:`core.tpkmp.composition.governance`) scales each
+        frame's covariance before the product that gives the mean; the returned covariance is
+        the plain product's (how certain the frames are, not how much each one yielded).
 
         Parameters
         ----------
@@ -325,11 +328,14 @@ class TPKMP:
             Naming a missing frame.
         """
         phase = self._phase(phase)
-        gov = self.hyper.get("governance")
-        mapped = [(p, q, g, _yield(c, gov, name, phase)) for name, (p, q, g, c)
-                  in zip(self.frame_names, self._mapped(frames, phase), strict=True)]
+        iters = int(self.hyper.get("fusion_iterations", 3))
+        mapped = self._mapped(frames, phase)
         p, q, g, c = (np.stack(x) for x in zip(*mapped, strict=True))
-        pos, quat, grip, cov = fuse_poses(p, q, g, c, int(self.hyper.get("fusion_iterations", 3)))
+        pos, quat, grip, cov = fuse_poses(p, q, g, c, iters)
+        gov = self.hyper.get("governance")
+        if gov:  # the governed product gives the motion; the plain one, the frames' certainty
+            c = np.stack([_yield(c[i], gov, n, phase) for i, n in enumerate(self.frame_names)])
+            pos, quat, grip, _ = fuse_poses(p, q, g, c, iters)
         return Trajectory(phase, pos, continuous(quat), grip, cov, self.duration)
 
     def with_via_point(
