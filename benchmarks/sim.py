@@ -1,4 +1,5 @@
-"""Simulation speed: real-time factor of physics + impedance control, and RGB-D render time.
+"""Simulation speed: real-time factor of physics + impedance control, RGB-D render time, and
+the cost of the executor's joint-speed override (a ratio against the same run without it).
 
 Prints one JSON object. ``real_time_factor`` is simulated seconds per second of this process's CPU
 time (robust to other load on the machine); ``real_time_factor_wall`` uses wall-clock time.
@@ -97,7 +98,26 @@ def main() -> None:
                              physicsClientId=world.client)
         cpu, _ = _timed(lambda: world.step(2000))
         out["real_time_factor_pour_scene_awake"] = round(2.0 / cpu, 2)
+    out["override_cost_ratio"] = _override_cost()
     print(json.dumps(out))
+
+
+def _override_cost(reps: int = 5) -> float:
+    """CPU time of a 6 s execution with the joint-speed override over the same without it
+    (best of ``reps`` each, interleaved)."""
+    best = {False: np.inf, True: np.inf}
+    for _ in range(reps):
+        for override in (False, True):
+            with World() as world:
+                pos, quat = world.arm.tcp_pose()
+                t = np.linspace(0.0, 6.0, 601)
+                b, _ = min_jerk(t / t[-1])
+                traj = pos + b[:, None] * np.array([0.0, 0.15, -0.10])
+                args = (t, traj, np.tile(quat, (len(t), 1)), np.full(len(t), 0.08))
+                cpu, _ = _timed(lambda w=world, a=args, o=override:
+                                execute_trajectory(w, *a, override=o))
+                best[override] = min(best[override], cpu)
+    return round(best[True] / best[False], 3)
 
 
 if __name__ == "__main__":

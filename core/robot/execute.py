@@ -263,7 +263,7 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     ok = True
     cancelled = False
     vlim = arm.velocity_limit[:7]
-    rate, r, step, slowest = 1.0, 0.0, 0, 1.0
+    rate, r, step, slowest, load = 1.0, 0.0, 0, 1.0, 0.0
     while r < n:
         k = int(r)
         imp.target_position = pos[k]
@@ -276,8 +276,11 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         world.step(1)
         step += 1
         if override:
-            rate = override_rate(rate, float(np.max(np.abs(arm.dq[:7]) / vlim)))
-        slowest = min(slowest, rate)
+            if step % 4 == 1:  # the joint speeds change over tens of ms: read every 4 ms
+                load = float(np.max(np.abs(arm.dq[:7]) / vlim))
+            if rate < 1.0 or load > OVERRIDE_FROM:  # else nothing to do (the usual case)
+                rate = override_rate(rate, load)
+        slowest = rate if rate < slowest else slowest
         r += rate
         ex, ey, ez, ea, eb, ec = imp.error
         e = math.sqrt(ex * ex + ey * ey + ez * ez)
