@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.tpkmp.data import BLOCKS
 from core.tpkmp.kmp import KMP
 
 __all__ = ["CompatibilityReport", "Region", "compatibility"]
@@ -151,7 +152,7 @@ def compatibility(
     sd_a, sd_b = sd
     diff = sd_b - sd_a  # > tau: a wins; < -tau: b wins
     a_wins, b_wins = diff > tau, -diff > tau
-    rot = np.array([3 <= d < 6 for d in dims])
+    rot = np.isin(dims, BLOCKS["orientation"])
     owner = np.full(len(phase), "none", dtype="<U8")  # room for "conflict" and "transit"
     # each block decided on its own; where both decide, the position block names the owner
     for block in (rot, ~rot):
@@ -162,7 +163,7 @@ def compatibility(
         owner[any_b & ~any_a] = "b"
     for block in (rot, ~rot):
         owner[a_wins[:, block].any(axis=1) & b_wins[:, block].any(axis=1)] = "conflict"
-    pos = [k for k, d in enumerate(dims) if d < 3]
+    pos = [k for k, d in enumerate(dims) if d in BLOCKS["position"]]
     if max_transit > 0:
         loose = np.zeros(len(phase), bool) if not pos else \
             (sd_a[:, pos].max(axis=1) > transit_level) & (sd_b[:, pos].max(axis=1) > transit_level)

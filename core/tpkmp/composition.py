@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.tpkmp.compatibility import compatibility
+from core.tpkmp.data import BLOCKS
 from core.tpkmp.kmp import KMP
 from core.tpkmp.model import TPKMP
 
@@ -22,9 +23,6 @@ of 5; the composition suite is 16/16 with both)."""
 SMOOTH = 1.0
 """Width, in units of the spread, of the smoothing that turns a direct hand-over into a
 cross-fade."""
-
-BLOCKS = {"position": (0, 1, 2), "orientation": (3, 4, 5)}
-"""The compared dimensions of each block (see :mod:`core.tpkmp.compatibility`)."""
 
 CERTAIN = {"position": 0.01, "orientation": 0.1}
 """Largest std (m, rad) of a block a KMP governs: a loose KMP winning against a looser one
@@ -109,16 +107,16 @@ def governance(report, names: tuple[str, str], spread: float = GOVERN_SPREAD) ->
     dims = list(report.dims)
     sd = (report.std_a, report.std_b)
     own: dict[str, list[np.ndarray]] = {}
-    for block, members in BLOCKS.items():
-        cols = [k for k, d in enumerate(dims) if d in members]
+    for block in ("position", "orientation"):  # the gripper is compared with neither
+        cols = [k for k, d in enumerate(dims) if d in BLOCKS[block]]
         if not cols:
             own[block] = [np.zeros(len(s), bool)] * 2
             continue
         sure = [sd[me][:, cols].max(axis=1) <= CERTAIN[block] for me in (0, 1)]
-        own[block] = [wins[me][:, cols].any(axis=1) & ~wins[1 - me][:, cols].any(axis=1)
-                      & sure[me] for me in (0, 1)]
+        won = [wins[me][:, cols].any(axis=1) for me in (0, 1)]
+        own[block] = [won[me] & ~won[1 - me] & sure[me] for me in (0, 1)]
         if block == "orientation":
-            tie = ~wins[0][:, cols].any(axis=1) & ~wins[1][:, cols].any(axis=1)
+            tie = ~won[0] & ~won[1]
             grasping = own["position"][0] | (tie & sure[0] & sure[1])
             own[block] = [own[block][0] | grasping, own[block][1] & ~grasping]
     out: dict = {"phase": s.tolist(), "weights": {n: {} for n in names}}

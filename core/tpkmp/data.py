@@ -8,7 +8,11 @@ import numpy as np
 
 from core.tpkmp.poses import Frame, continuous
 
-__all__ = ["Demonstration", "Trajectory"]
+__all__ = ["BLOCKS", "Demonstration", "Trajectory"]
+
+BLOCKS = {"position": (0, 1, 2), "orientation": (3, 4, 5), "gripper": (6,)}
+"""Indices of each block of the 7-vector ``[position, orientation (rotation vector), gripper]``
+that every local and fused prediction uses."""
 
 
 @dataclass

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.tpkmp.alignment import align_indices
-from core.tpkmp.data import Demonstration, Trajectory
+from core.tpkmp.data import BLOCKS, Demonstration, Trajectory
 from core.tpkmp.fusion import fuse_poses, local_to_world
 from core.tpkmp.gmm import GMM
 from core.tpkmp.kmp import KMP
@@ -110,7 +110,9 @@ def fusion_floor(hyper: dict, n_frames: int) -> np.ndarray:
 GOVERN_GAIN = 1.0e4
 """Variance factor by which a frame yields a block another frame governs (std x 100)."""
 
-_GOVERNED_DIMS = {"position": [0, 1, 2, 6], "orientation": [3, 4, 5]}
+_GOVERNED_DIMS = {"position": [*BLOCKS["position"], *BLOCKS["gripper"]],
+                  "orientation": list(BLOCKS["orientation"])}
+"""The gripper yields with the position block (it closes where the hand has arrived)."""
 
 
 def _yield(cov: np.ndarray, gov: dict | None, name: str, phase: np.ndarray) -> np.ndarray:
@@ -161,8 +163,8 @@ def _local_kmp(s: np.ndarray, xi: np.ndarray, hyper: dict) -> KMP:
     sigma = (1.0 - beta) * sigma + beta * diag + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
     if hyper.get("block_covariance", False):
         block = np.zeros((xi.shape[1],) * 2, bool)
-        for lo, hi in ((0, 3), (3, 6), (6, xi.shape[1])):
-            block[lo:hi, lo:hi] = True
+        for idx in BLOCKS.values():
+            block[np.ix_(idx, idx)] = True
         sigma = np.where(block, sigma, 0.0)
     auto = hyper["cov_scale"] == "auto"
     kmp = KMP.from_reference(
