@@ -34,10 +34,10 @@ from scipy.optimize import linear_sum_assignment
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from core.objects import base_label, model_for
 from core.perception.cameras import default_cameras
 from core.perception.fitting import verify
 from core.perception.vision import detect
-from core.robot.objects import base_label, model_for
 
 SCENES = ("tabletop", "ring_station")
 GATE = 0.05

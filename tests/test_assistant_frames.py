@@ -35,12 +35,12 @@ def test_without_the_measure_the_perceived_orientation_is_kept():
 
 
 def _top_z(label, centre_z=0.05):
-    from core.robot.objects import model_for
+    from core.objects import model_for
     return centre_z + model_for(label).size[2] / 2
 
 
 def test_anchored_frames_sit_where_a_top_grasp_holds_the_object():
-    from core.robot.objects import GRASP_REACH
+    from core.objects import GRASP_REACH
     box = frame_of(_obj("cracker_box", 0.2), anchored=True)
     assert box.position[2] == pytest.approx(_top_z("cracker_box") - GRASP_REACH, abs=1e-12)
     np.testing.assert_allclose(box.position[:2], [0.5, 0.1], atol=1e-12)
@@ -56,7 +56,7 @@ def test_anchored_frames_sit_where_a_top_grasp_holds_the_object():
 
 
 def test_a_place_frame_is_where_the_held_object_will_stand():
-    from core.robot.objects import model_for
+    from core.objects import model_for
     plate = _obj("plate", 0.0)
     for held in ("bearing_ring", "cracker_box"):
         f = frame_of(plate, anchored=True, held=held)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import yaml
 
+from core.objects import OBJECTS
 from core.perception import Perception, SceneFileError, canonical_quaternion, load_scene_file
-from core.robot.objects import OBJECTS
 from core.robot.scenes import make_scene
 from core.robot.world import World
 

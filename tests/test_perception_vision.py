@@ -6,9 +6,9 @@ import numpy as np
 import pybullet as p
 import pytest
 
+from core.objects import base_label, model_for
 from core.perception import Perception
 from core.perception.fitting import verify
-from core.robot.objects import base_label, model_for
 from core.robot.scenes import ObjectPlacement, SceneSpec, make_scene
 from core.robot.world import World
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from core.objects import model_for
 from core.robot.control import quat_to_rot
-from core.robot.objects import model_for
 from core.robot.scenes import SCENES, make_scene, scene_from_objects
 from core.robot.world import World
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from core.robot.objects import OBJECTS
+from core.objects import OBJECTS
 from core.robot.recording import Recording
 from core.vlm.motion import summarize
 

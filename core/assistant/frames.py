@@ -3,7 +3,7 @@
 Where a frame's origin sits on its object decides what the TP-KMP can transfer between objects
 of different sizes. Skills learned now use the ``anchored`` convention:
 
-- an object's frame sits where a top grasp holds it (:func:`core.robot.objects.grasp_anchor`):
+- an object's frame sits where a top grasp holds it (:func:`core.objects.grasp_anchor`):
   at its box centre for spheres and for objects up to ``2 * GRASP_REACH`` tall, else
   ``GRASP_REACH`` below its top (the fingers reach that far below the palm), on the rim's wall
   for a can wider than the gripper; a grasp shown on a 75 mm apple then lands at the right
@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.objects import GRASP_OPENING, GRASP_REACH, ObjectModel, grasp_anchor, model_for
 from core.perception.types import DetectedObject, Observation
-from core.robot.objects import GRASP_OPENING, GRASP_REACH, ObjectModel, grasp_anchor, model_for
 from core.tpkmp import Frame
 from core.tpkmp.poses import quat_multiply, quat_to_matrix
 
@@ -55,7 +55,7 @@ def _height(label: str) -> float | None:
 
 def anchor_offset(label: str) -> np.ndarray:
     """An object's anchored frame origin relative to its box centre, in its own axes (3,) m:
-    its grasp anchor (:func:`core.robot.objects.grasp_anchor`); zero if unknown."""
+    its grasp anchor (:func:`core.objects.grasp_anchor`); zero if unknown."""
     m = _model(label)
     return np.zeros(3) if m is None else np.array(grasp_anchor(m, GRASP_OPENING))
 

@@ -354,7 +354,7 @@ def judge(world, skill: Skill, bindings: dict[str, str], result) -> dict:
 def _held_part(world, station: str) -> str:
     """For a skill that starts with the part in the hand: the ring-shaped object nearest the
     station (the part it was to insert)."""
-    from core.robot.objects import model_for
+    from core.objects import model_for
 
     rings = [o for o in world.objects_truth() if model_for(o["label"]).shape == "ring"]
     if not rings:

@@ -35,9 +35,9 @@ def placed(world, obj: str, target: str):
     the object's centre is inside the target's footprint, it touches the target and not the
     table, and no part of the arm touches it.
     """
+    from core.objects import model_for
     from core.robot import checks
     from core.robot.control import quat_to_rot
-    from core.robot.objects import model_for
 
     on = checks.placed_on(world, obj, target)
     tm = model_for(target)

@@ -16,9 +16,9 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from core.objects import model_for
 from core.perception.cameras import Camera
 from core.perception.models import point_model
-from core.robot.objects import model_for
 
 __all__ = ["Fit", "Support", "canonical_yaw", "fit_pose", "rot_z", "verify"]
 

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from core.objects import model_for
 from core.perception.types import DetectedObject
-from core.robot.objects import model_for
 
 __all__ = ["SceneFileError", "load_scene_file", "objects_from_dicts"]
 

@@ -12,7 +12,7 @@ from functools import cache
 
 import numpy as np
 
-from core.robot.objects import ObjectModel, model_for
+from core.objects import ObjectModel, model_for
 
 __all__ = ["PointModel", "point_model"]
 

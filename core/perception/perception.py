@@ -7,13 +7,13 @@ import os
 
 import numpy as np
 
+from core.objects import model_for
 from core.perception.annotate import annotate, save_png
 from core.perception.cameras import Camera, RGBDImage, default_cameras
 from core.perception.fitting import canonical_yaw
 from core.perception.manual import load_scene_file, objects_from_dicts
 from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject, Observation
 from core.perception.vision import detect
-from core.robot.objects import model_for
 
 __all__ = ["MODES", "Perception", "canonical_quaternion"]
 

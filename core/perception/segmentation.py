@@ -15,8 +15,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from core.objects import OBJECTS
 from core.perception.cameras import RGBDImage, back_project
-from core.robot.objects import OBJECTS
 
 __all__ = [
     "NEUTRAL",

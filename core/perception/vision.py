@@ -18,12 +18,12 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from core.objects import model_for
 from core.perception.cameras import Camera, RGBDImage
 from core.perception.fitting import Fit, Support, canonical_yaw, fit_pose, rot_z, verify
 from core.perception.models import point_model
 from core.perception.segmentation import NEUTRAL, Cluster, segment
 from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject
-from core.robot.objects import model_for
 
 __all__ = ["Candidate", "confidence", "detect", "name_instances", "yaw_quaternion"]
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
+from core.objects import GRIPPER_MAX
 from core.robot.model import N_ARM, PANDA_URDF, Kinematics, PandaModel
-from core.robot.objects import GRIPPER_MAX
 
 __all__ = ["FINGER_FORCE", "GRIPPER_MAX", "HOME", "Arm"]
 

@@ -1,4 +1,4 @@
-"""PyBullet bodies built from the object catalogue (:mod:`core.robot.objects`).
+"""PyBullet bodies built from the object catalogue (:mod:`core.objects`).
 
 Every object is made of primitive shapes (spheres, cylinders, boxes) or small generated convex
 meshes: containers are compound shapes with a bottom and walls and an open top, the bearing ring is
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-from core.robot.objects import ObjectModel, model_for
+from core.objects import ObjectModel, model_for
 
 __all__ = ["FRICTION", "PARTICLE_MASS", "PARTICLE_RADIUS", "spawn_object", "spawn_particles"]
 

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from core.objects import model_for
 from core.robot.control import quat_to_rot
 from core.robot.execute import contact_forces, force_limit
-from core.robot.objects import model_for
 from core.robot.world import World
 
 __all__ = ["CheckResult", "grasped", "inserted", "placed_on", "poured", "safe"]

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from core.objects import GRASP_OPENING, GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
 from core.robot.control import rotvec
 from core.robot.execute import min_jerk
-from core.robot.objects import GRASP_OPENING, GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
 from core.robot.recording import Recording
 from core.robot.scenes import make_scene
 from core.robot.teach import Hand, Recorder
@@ -105,9 +105,9 @@ def grasp_pose(label: str, position, quaternion,
 
     The fingers close along the object's x axis (its narrow side; for round objects the world y
     axis, their frame's x axis, :data:`core.assistant.frames.ROUND_YAW`); the TCP sits ``depth``
-    (default :data:`~core.robot.objects.GRASP_REACH`, 30 mm) below the top of tall objects (the
+    (default :data:`~core.objects.GRASP_REACH`, 30 mm) below the top of tall objects (the
     palm clears the top) and just above the centre of low ones. An open can wider than the
-    gripper is taken by its wall on the rim's -y side (:func:`core.robot.objects.grasp_anchor`).
+    gripper is taken by its wall on the rim's -y side (:func:`core.objects.grasp_anchor`).
     """
     m = model_for(label)
     opening = GRASP_OPENING

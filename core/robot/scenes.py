@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.robot.objects import model_for
+from core.objects import model_for
 
 __all__ = ["SCENES", "ObjectPlacement", "SceneSpec", "make_scene", "scene_from_objects"]
 

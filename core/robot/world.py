@@ -13,10 +13,10 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
+from core.objects import model_for
 from core.robot.arm import HAND_LINK, Arm
 from core.robot.bodies import spawn_object, spawn_particles
 from core.robot.control import GravityCompensation
-from core.robot.objects import model_for
 from core.robot.scenes import SceneSpec
 
 __all__ = ["DT", "World"]

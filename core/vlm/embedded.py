@@ -13,8 +13,8 @@ import threading
 
 import numpy as np
 
+from core.objects import OBJECTS, base_label
 from core.perception.types import Observation
-from core.robot.objects import OBJECTS, base_label
 from core.vlm import writer
 from core.vlm.grounding import (
     DETERMINERS,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from core.robot.objects import OBJECTS, base_label
+from core.objects import OBJECTS, base_label
 
 __all__ = [
     "ACTION_WORDS",

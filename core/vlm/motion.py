@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from core.robot.objects import OBJECTS, base_label
+from core.objects import OBJECTS, base_label
 from core.robot.recording import Recording
 
 __all__ = [
