@@ -12,9 +12,17 @@ from typing import Any
 
 from core.robot.recording import Recording
 from core.tpkmp import TPKMP
+from core.tpkmp.serial import FieldError, show
 from core.vlm.schema import SkillSchema
 from skill_library.errors import LibraryError
 from skill_library.skill import Skill, validate_name
+from skill_library.validation import (
+    MAX_RECORDINGS,
+    check_model_dict,
+    check_provenance,
+    check_schema_dict,
+    check_skill,
+)
 from skill_library.yaml_io import recording_from_plain, recording_to_plain, require, to_plain
 
 __all__ = [
@@ -28,6 +36,7 @@ __all__ = [
     "read_skill_document",
     "skill_document",
     "skill_from_export",
+    "validate_skill",
 ]
 
 LIBRARY_FORMAT = "clasp-library"
@@ -41,11 +50,12 @@ def check_format(doc: Any, fmt: str, file: str | os.PathLike) -> dict:
     """Check ``doc`` is a mapping with ``format == fmt`` and ``version == VERSION``."""
     got = require(doc, "format", str, file)
     if got != fmt:
-        raise LibraryError(file, "format", f"is {got!r}, expected {fmt!r}")
+        raise LibraryError(file, "format", f"is {show(got)}, expected {fmt!r}")
     version = require(doc, "version", int, file)
     if version != VERSION:
         newer = " (written by a newer CLASP)" if version > VERSION else ""
-        raise LibraryError(file, "version", f"is {version}{newer}; this CLASP reads {VERSION}")
+        raise LibraryError(file, "version",
+                           f"is {show(version)}{newer}; this CLASP reads {VERSION}")
     return doc
 
 
@@ -53,28 +63,23 @@ def check_format(doc: Any, fmt: str, file: str | os.PathLike) -> dict:
 def _model(data: Any, file: str | os.PathLike) -> TPKMP:
     if not isinstance(data, dict):
         raise LibraryError(file, "model", f"must be a mapping, got {type(data).__name__}")
+    check_model_dict(data, file)
     try:
         return TPKMP.from_dict(data)
     except Exception as exc:  # untrusted data: any failure is a bad field
-        raise LibraryError(file, "model", f"{type(exc).__name__}: {exc}") from exc
+        raise LibraryError(file, "model", f"{type(exc).__name__}: {str(exc)[:300]}") from exc
 
 
 def _schema(data: Any, file: str | os.PathLike) -> SkillSchema:
+    check_schema_dict(data, file)
     try:
         return SkillSchema.from_dict(data)
     except Exception as exc:
-        raise LibraryError(file, "schema", f"{type(exc).__name__}: {exc}") from exc
+        raise LibraryError(file, "schema", f"{type(exc).__name__}: {str(exc)[:300]}") from exc
 
 
 def _provenance(data: Any, file: str | os.PathLike) -> dict:
-    if not isinstance(data, dict):
-        raise LibraryError(file, "provenance", f"must be a mapping, got {type(data).__name__}")
-    for key, kind in (("created", str), ("scene", str), ("demonstrator", str),
-                      ("n_demos", int), ("parents", list), ("hyperparameters", dict)):
-        if key in data and not isinstance(data[key], kind):
-            raise LibraryError(file, f"provenance.{key}",
-                               f"must be {kind.__name__}, got {type(data[key]).__name__}")
-    return data
+    return check_provenance(data, file)
 
 
 def _name(doc: dict, file: str | os.PathLike) -> str:
@@ -88,7 +93,8 @@ def _name(doc: dict, file: str | os.PathLike) -> str:
 def build_skill(name: str, model: TPKMP, schema: SkillSchema, recordings: list[Recording],
                 provenance: dict, file: str | os.PathLike, demos_field: str = "demos") -> Skill:
     """Cross-check the parts and build the :class:`Skill`; LibraryError names the field
-    (``demos_field`` for too few recordings)."""
+    (``demos_field`` for too few recordings). See :func:`~skill_library.validation.check_skill`.
+    """
     if schema.skill_name != name:
         raise LibraryError(file, "schema.skill_name",
                            f"is {schema.skill_name!r} but the skill is named {name!r}")
@@ -98,9 +104,26 @@ def build_skill(name: str, model: TPKMP, schema: SkillSchema, recordings: list[R
                            f"lists {len(schema.object_order)} roles {schema.object_order} but the "
                            f"model has {len(frames)} frames {frames}")
     try:
-        return Skill(name, model, schema, recordings, provenance)
+        skill = Skill(name, model, schema, recordings, provenance)
     except ValueError as exc:
         raise LibraryError(file, demos_field, str(exc)) from exc
+    check_skill(skill, file, demos_field)
+    return skill
+
+
+def validate_skill(skill: Skill, file: str | os.PathLike) -> None:
+    """Check an in-memory skill against the skill-file schema before it is written (the same
+    rules as :func:`read_skill_document` and :func:`build_skill` at load)."""
+    _schema(skill.schema.to_dict(), file)
+    check_model_dict(to_plain(skill.model.to_dict()), file)
+    check_provenance(to_plain(skill.provenance), file)
+    for i, rec in enumerate(skill.recordings):
+        try:
+            rec.validate()
+        except FieldError as exc:
+            raise LibraryError(file, f"recordings[{i}].{exc.field}", exc.detail) from exc
+    build_skill(skill.name, skill.model, skill.schema, skill.recordings, skill.provenance, file,
+                "recordings")
 
 
 # ------------------------------------------------------------------------ skill.yaml
@@ -132,11 +155,18 @@ def read_skill_document(doc: Any, file: str | os.PathLike
     model = _model(require(doc, "model", dict, file), file)
     provenance = _provenance(doc.get("provenance", {}), file)
     demos = require(doc, "demos", list, file)
+    if len(demos) > MAX_RECORDINGS:
+        raise LibraryError(file, "demos", f"lists {len(demos)} recordings; allowed: at most "
+                           f"{MAX_RECORDINGS}")
     for i, rel in enumerate(demos):
-        p = PurePosixPath(rel) if isinstance(rel, str) else None
-        if p is None or p.is_absolute() or ".." in p.parts or p.suffix != ".npz":
+        p = PurePosixPath(rel) if isinstance(rel, str) and len(rel) <= 255 else None
+        if p is None or p.is_absolute() or ".." in p.parts or p.suffix != ".npz" \
+                or not rel.isprintable() or "\\" in rel:
             raise LibraryError(file, f"demos[{i}]",
-                               f"{rel!r} must be a relative .npz path inside the skill directory")
+                               f"{show(rel)} must be a relative .npz path inside the skill "
+                               "directory")
+        if rel in demos[:i]:
+            raise LibraryError(file, f"demos[{i}]", f"{rel!r} repeats demos[{demos.index(rel)}]")
     return name, model, schema, provenance, list(demos)
 
 
@@ -168,9 +198,13 @@ def skill_from_export(doc: Any, file: str | os.PathLike) -> Skill:
     frames = doc.get("frames", list(model.frame_names))
     if frames != list(model.frame_names):
         raise LibraryError(file, "frames",
-                           f"{frames} differ from the model's frames {list(model.frame_names)}")
+                           f"{show(frames)} differ from the model's frames "
+                           f"{list(model.frame_names)}")
     provenance = _provenance(doc.get("provenance", {}), file)
     demos = require(doc, "demonstrations", list, file)
+    if len(demos) > MAX_RECORDINGS:
+        raise LibraryError(file, "demonstrations", f"lists {len(demos)} recordings; allowed: at "
+                           f"most {MAX_RECORDINGS}")
     recordings = [recording_from_plain(d, file, f"demonstrations[{i}]")
                   for i, d in enumerate(demos)]
     return build_skill(name, model, schema, recordings, provenance, file, "demonstrations")

@@ -15,6 +15,14 @@ and then replacing ``skill.yaml`` in one ``os.replace``, the commit point. A cra
 leaves either the previous ``skill.yaml`` (with every recording it names) or the new one; raw
 recordings are never deleted, only moved to the trash once no version refers to them. The library
 assumes one writer at a time.
+
+Bad files never take the library down: a skill whose files are invalid is *broken* (listed with
+its reason by :meth:`SkillLibrary.broken` and :meth:`SkillLibrary.check`, skipped by
+:meth:`SkillLibrary.skills` and so by the reasoner); a broken ``library.yaml`` or layout is one
+:class:`LibraryError` naming the repair command. Nothing is read or written through a symbolic
+link below the library root. :meth:`SkillLibrary.check` reports every broken skill, unreferenced
+file and temporary leftover; :meth:`SkillLibrary.repair` removes leftovers and moves
+unreferenced files to the trash, never touching a file a skill refers to.
 """
 
 from __future__ import annotations
@@ -25,14 +33,15 @@ import re
 import secrets
 import shutil
 import warnings
+from dataclasses import dataclass
 from datetime import UTC, datetime
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import numpy as np
 import platformdirs
 
 from core.atomic import atomic_write_text
-from core.robot.recording import Recording, RecordingError
+from core.robot.recording import Recording
 from core.vlm.schema import SkillSchema
 from skill_library.codec import (
     LIBRARY_FORMAT,
@@ -43,12 +52,13 @@ from skill_library.codec import (
     read_skill_document,
     skill_document,
     skill_from_export,
+    validate_skill,
 )
 from skill_library.errors import LibraryError
 from skill_library.skill import NAME_PATTERN, Skill, validate_name
 from skill_library.yaml_io import dump_yaml, load_yaml
 
-__all__ = ["SEEDS_DIR", "SkillLibrary", "load_skill_dir", "renamed"]
+__all__ = ["SEEDS_DIR", "Problem", "SkillLibrary", "load_skill_dir", "renamed"]
 
 SEEDS_DIR = Path(__file__).resolve().parent / "seeds"
 """Seed skills shipped with the package (skill directories or exported YAML files)."""
@@ -57,27 +67,105 @@ SKILL_FILE = "skill.yaml"
 _DEMO = re.compile(r"demo_(\d+)\.npz")
 
 
-def load_skill_dir(directory: str | os.PathLike, expected_name: str | None = None) -> Skill:
+def load_skill_dir(directory: str | os.PathLike, expected_name: str | None = None, *,
+                   confine: bool = False) -> Skill:
     """Load and validate one skill directory (``skill.yaml`` plus its recordings).
+
+    Parameters
+    ----------
+    directory : path
+    expected_name : str, optional
+        The name the skill must have (its directory's).
+    confine : bool
+        Refuse a ``skill.yaml``, a ``demos`` directory or a recording that is a symbolic link
+        (a library reads nothing outside its directory).
 
     Raises
     ------
     LibraryError
         Naming ``skill.yaml`` and the field at fault (``demos[i]`` for a bad recording, with the
-        recording's own file and field in the detail).
+        recording's own file and field in the detail). Any failure, whatever its kind, is one.
     """
     directory = Path(directory)
     file = directory / SKILL_FILE
-    name, model, schema, provenance, demos = read_skill_document(load_yaml(file), file)
-    if expected_name is not None and name != expected_name:
-        raise LibraryError(file, "name", f"is {name!r} but the directory is {expected_name!r}")
-    recordings = []
-    for i, rel in enumerate(demos):
-        try:
-            recordings.append(Recording.load(directory / rel))
-        except RecordingError as exc:
-            raise LibraryError(file, f"demos[{i}]", str(exc)) from exc
-    return build_skill(name, model, schema, recordings, provenance, file)
+    try:
+        if confine:
+            _refuse_link(directory, file, "reads")
+        name, model, schema, provenance, demos = read_skill_document(load_yaml(file), file)
+        if expected_name is not None and name != expected_name:
+            raise LibraryError(file, "name", f"is {name!r} but the directory is {expected_name!r}")
+        recordings = []
+        for i, rel in enumerate(demos):
+            path = directory / rel
+            try:
+                if confine:
+                    _refuse_link(directory, path, "reads")
+                recordings.append(Recording.load(path))
+            except LibraryError as exc:
+                raise LibraryError(file, f"demos[{i}]", str(exc)) from exc
+            except Exception as exc:  # RecordingError, or anything a bad file provokes
+                raise LibraryError(file, f"demos[{i}]", str(exc)[:2000]) from exc
+        return build_skill(name, model, schema, recordings, provenance, file)
+    except LibraryError:
+        raise
+    except Exception as exc:  # contained: a bad file is a broken skill, never a crash
+        raise LibraryError(file, "(file)", f"cannot be loaded ({type(exc).__name__}: "
+                           f"{str(exc)[:300]})") from exc
+
+
+def _refuse_link(base: Path, path: Path, action: str) -> None:
+    """LibraryError if ``base`` or any component of ``path`` below it is a symbolic link."""
+    p = base
+    parts = Path(path).relative_to(base).parts
+    for part in ("", *parts):
+        p = p / part if part else p
+        if p.is_symlink():
+            try:
+                target = os.readlink(p)
+            except OSError:
+                target = "?"
+            raise LibraryError(p, "(path)", f"is a symbolic link (to {target[:200]}); a library "
+                               f"never {action} through links")
+
+
+REPAIR = "clasp library check --repair --library {root}"
+"""The repair command named by layout errors."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One finding of :meth:`SkillLibrary.problems`.
+
+    Attributes
+    ----------
+    kind : str
+        ``layout`` (``library.yaml``, ``skills/`` or ``trash/``), ``broken`` (a skill that does
+        not load), ``unreferenced`` (a file of a healthy skill its ``skill.yaml`` does not name),
+        ``leftover`` (a temporary file or directory of an interrupted write), ``pending`` (raw
+        recordings without a ``skill.yaml``: learning did not finish) or ``stray`` (an entry of
+        ``skills/`` that is not a skill).
+    path : Path
+        The file or directory at fault.
+    field, detail : str
+        As in :class:`LibraryError`.
+    repairable : bool
+        Whether :meth:`SkillLibrary.repair` acts on it.
+    """
+
+    kind: str
+    path: Path
+    field: str
+    detail: str
+    repairable: bool = False
+
+    @classmethod
+    def of(cls, kind: str, exc: LibraryError, repairable: bool = False) -> Problem:
+        return cls(kind, exc.file, exc.field, exc.detail, repairable)
+
+    @property
+    def message(self) -> str:
+        """``"{file}: field {field}: {detail}"``."""
+        return str(LibraryError(self.path, self.field, self.detail))
 
 
 def renamed(skill: Skill, name: str) -> Skill:
@@ -102,21 +190,54 @@ class SkillLibrary:
         ``library.yaml`` is invalid.
     """
 
-    def __init__(self, root: str | os.PathLike) -> None:
+    def __init__(self, root: str | os.PathLike, *, strict: bool = True) -> None:
         self.root = Path(root).expanduser()
         self._cache: dict[str, tuple[tuple, Skill | LibraryError]] = {}
+        self._layout: list[Problem] = []
         meta = self.root / "library.yaml"
         if self.root.exists() and not self.root.is_dir():
             raise LibraryError(self.root, "(directory)", "exists and is not a directory")
-        if meta.exists():
-            check_format(load_yaml(meta), LIBRARY_FORMAT, meta)
-        elif self.root.exists() and any(self.root.iterdir()):
-            raise LibraryError(meta, "(file)", f"is missing: {self.root} is not empty and is "
-                               "not a CLASP library")
-        else:
-            self.root.mkdir(parents=True, exist_ok=True)
-            atomic_write_text(meta, dump_yaml({"format": LIBRARY_FORMAT, "version": VERSION}))
-        self.skills_dir.mkdir(exist_ok=True)
+        try:
+            if meta.exists() or meta.is_symlink():
+                self._check_meta(meta)
+            elif self.root.exists() and any(self.root.iterdir()):
+                if not any((self.root / d).exists() or (self.root / d).is_symlink()
+                           for d in ("skills", "trash")):
+                    raise LibraryError(meta, "(file)", f"is missing: {self.root} is not empty "
+                                       "and is not a CLASP library")
+                self._layout.append(Problem("layout", meta, "(file)", "is missing", True))
+            else:
+                self.root.mkdir(parents=True, exist_ok=True)
+                atomic_write_text(meta, dump_yaml({"format": LIBRARY_FORMAT, "version": VERSION}))
+            for d in (self.skills_dir, self.trash_dir):
+                if d.is_symlink() or (d.exists() and not d.is_dir()):
+                    what = "a symbolic link" if d.is_symlink() else "a file, not a directory"
+                    self._layout.append(Problem("layout", d, "(directory)", f"is {what}", True))
+            if not self._layout:
+                self.skills_dir.mkdir(exist_ok=True)
+        except OSError as exc:
+            raise LibraryError(self.root, "(directory)", f"cannot be opened ({exc})") from exc
+        if strict and self._layout:
+            raise self._layout_error()
+
+    def _layout_error(self) -> LibraryError:
+        first = self._layout[0]
+        hint = f"; repair with: {REPAIR.format(root=self.root)}" if first.repairable else ""
+        return LibraryError(first.path, first.field, first.detail + hint)
+
+    def _check_meta(self, meta: Path) -> None:
+        """A ``library.yaml`` that is unreadable or invalid is a layout problem (repairable,
+        unless a newer CLASP wrote it)."""
+        if meta.is_symlink():
+            self._layout.append(Problem("layout", meta, "(file)", "is a symbolic link", True))
+            return
+        try:
+            check_format(load_yaml(meta, max_bytes=2**16), LIBRARY_FORMAT, meta)
+        except LibraryError as exc:
+            newer = exc.field == "version" and "newer" in exc.detail
+            if newer:
+                raise
+            self._layout.append(Problem.of("layout", exc, True))
 
     # ------------------------------------------------------------------ opening
     @staticmethod
@@ -194,13 +315,26 @@ class SkillLibrary:
         except ValueError as exc:
             raise LibraryError(self.skills_dir, "name", str(exc)) from exc
 
+    def _writable(self, *paths: Path) -> None:
+        """Refuse to write through a broken layout or a symbolic link below the root."""
+        if self._layout:
+            raise self._layout_error()
+        for p in paths:
+            _refuse_link(self.root, p, "writes")
+
     # ------------------------------------------------------------------ reading
-    def names(self) -> list[str]:
-        """Names of the skills present (a directory with a ``skill.yaml``), sorted."""
-        if not self.skills_dir.is_dir():
+    def _entries(self) -> list[Path]:
+        try:
+            return sorted(self.skills_dir.iterdir()) if self.skills_dir.is_dir() and \
+                not self.skills_dir.is_symlink() else []
+        except OSError:
             return []
-        return sorted(d.name for d in self.skills_dir.iterdir()
-                      if NAME_PATTERN.fullmatch(d.name) and (d / SKILL_FILE).is_file())
+
+    def names(self) -> list[str]:
+        """Names of the skills present (a directory with a ``skill.yaml``), sorted; broken ones
+        included (see :meth:`broken`)."""
+        return [d.name for d in self._entries()
+                if NAME_PATTERN.fullmatch(d.name) and (d / SKILL_FILE).is_file()]
 
     def __contains__(self, name: object) -> bool:
         return (isinstance(name, str) and NAME_PATTERN.fullmatch(name) is not None
@@ -217,6 +351,11 @@ class SkillLibrary:
         LibraryError
             If it does not exist or any of its files is invalid (file and field named).
         """
+        if self._layout:
+            raise self._layout_error()
+        return self._load(name)
+
+    def _load(self, name: str) -> Skill:
         directory = self.path(name)
         if not (directory / SKILL_FILE).is_file():
             raise LibraryError(directory / SKILL_FILE, "(file)", f"no skill named {name!r}")
@@ -224,7 +363,7 @@ class SkillLibrary:
         hit = self._cache.get(name)
         if hit is None or hit[0] != sig:
             try:
-                hit = (sig, load_skill_dir(directory, name))
+                hit = (sig, load_skill_dir(directory, name, confine=True))
             except LibraryError as exc:
                 hit = (sig, exc)
             self._cache[name] = hit
@@ -233,13 +372,23 @@ class SkillLibrary:
         return hit[1]
 
     def skills(self) -> list[Skill]:
-        """Every loadable skill, by name; broken ones are skipped (see :meth:`check`)."""
+        """Every loadable skill, by name; broken ones are skipped (see :meth:`broken`)."""
         out = []
         for name in self.names():
             try:
                 out.append(self.load(name))
             except LibraryError:
                 continue
+        return out
+
+    def broken(self) -> dict[str, str]:
+        """Skills that do not load: name -> the reason (file, field, value)."""
+        out = {}
+        for name in self.names():
+            try:
+                self.load(name)
+            except LibraryError as exc:
+                out[name] = str(exc)
         return out
 
     def schemas(self) -> list[SkillSchema]:
@@ -249,44 +398,130 @@ class SkillLibrary:
     def pending(self) -> dict[str, list[Path]]:
         """Skill directories holding raw recordings but no ``skill.yaml`` (unfinished learning)."""
         out = {}
-        if self.skills_dir.is_dir():
-            for d in sorted(self.skills_dir.iterdir()):
-                if NAME_PATTERN.fullmatch(d.name) and not (d / SKILL_FILE).exists():
-                    demos = sorted((d / "demos").glob("*.npz"))
-                    if demos:
-                        out[d.name] = demos
+        for d in self._entries():
+            if NAME_PATTERN.fullmatch(d.name) and d.is_dir() and not d.is_symlink() \
+                    and not (d / SKILL_FILE).exists():
+                demos = sorted(p for p in (d / "demos").glob("*.npz") if not p.name.startswith("."))
+                if demos:
+                    out[d.name] = demos
         return out
 
     def check(self) -> list[str]:
-        """Validate everything; one message per problem, each naming the file and field."""
-        problems = []
-        meta = self.root / "library.yaml"
+        """Validate everything; one message per problem, each naming the file and field (see
+        :meth:`problems`)."""
+        return [p.message for p in self.problems()]
+
+    def problems(self) -> list[Problem]:
+        """Every broken skill, unreferenced file, temporary leftover, unfinished learning, stray
+        entry and layout problem, in directory order."""
+        out = list(self._layout)
+        if not self._layout:
+            meta = self.root / "library.yaml"
+            try:
+                check_format(load_yaml(meta, max_bytes=2**16), LIBRARY_FORMAT, meta)
+            except LibraryError as exc:
+                out.append(Problem.of("layout", exc, "newer" not in exc.detail))
+        for f in _temp_files(self.root, recurse=False):
+            out.append(_leftover_file(f))
+        for d in self._entries():
+            out.extend(self._problems_of(d))
+        return out
+
+    def _problems_of(self, d: Path) -> list[Problem]:
+        n_demos = len(list(d.glob("demos/*.npz"))) if d.is_dir() and not d.is_symlink() else 0
+        if d.name.startswith(".tmp-"):
+            return [Problem("leftover", d, "(directory)", f"left over from an interrupted save "
+                            f"({n_demos} recordings inside); the library ignores it", True)]
+        if d.is_symlink() or not d.is_dir() or not NAME_PATTERN.fullmatch(d.name):
+            what = ("is a symbolic link" if d.is_symlink() else "is a file, not a skill "
+                    "directory" if not d.is_dir() else "directory name is not snake_case")
+            return [Problem("stray", d, "name", f"{what}; it is not a skill", True)]
+        if not (d / SKILL_FILE).exists():
+            if n_demos:
+                return [Problem("pending", d / SKILL_FILE, "(file)", f"is missing; {n_demos} raw "
+                                "recordings wait in demos/ (learning did not finish)")]
+            return [Problem("stray", d, "(directory)", "holds no skill.yaml and no recordings",
+                            True)]
         try:
-            check_format(load_yaml(meta), LIBRARY_FORMAT, meta)
+            self._load(d.name)
         except LibraryError as exc:
-            problems.append(str(exc))
-        if not self.skills_dir.is_dir():
-            return [*problems, str(LibraryError(self.skills_dir, "(directory)", "is missing"))]
-        for d in sorted(self.skills_dir.iterdir()):
-            if not d.is_dir():
+            return [Problem.of("broken", exc)]
+        out = [_leftover_file(f) for f in _temp_files(d)]
+        used = {SKILL_FILE, *_referenced(d / SKILL_FILE)}
+        temps = {f.relative_to(d).as_posix() for f in _temp_files(d)}
+        for f in sorted(d.rglob("*")):
+            rel = f.relative_to(d).as_posix()
+            if rel in used or rel in temps or (f.is_dir() and not f.is_symlink()):
                 continue
-            n_demos = len(list(d.glob("demos/*.npz")))
-            if d.name.startswith(".tmp-"):
-                problems.append(str(LibraryError(
-                    d, "(directory)", f"left over from an interrupted save ({n_demos} "
-                    "recordings inside); the library ignores it")))
-            elif not NAME_PATTERN.fullmatch(d.name):
-                problems.append(str(LibraryError(d, "name", "directory name is not snake_case")))
-            elif not (d / SKILL_FILE).exists():
-                problems.append(str(LibraryError(
-                    d / SKILL_FILE, "(file)", f"is missing; {n_demos} raw recordings wait in "
-                    "demos/ (learning did not finish)")))
-            else:
-                try:
-                    self.load(d.name)
-                except LibraryError as exc:
-                    problems.append(str(exc))
-        return problems
+            out.append(Problem("unreferenced", f, "(file)", f"is not referenced by "
+                               f"{d / SKILL_FILE}; repair moves it to the trash", True))
+        return out
+
+    def repair(self) -> list[str]:
+        """Fix what :meth:`problems` marks repairable; one line per action.
+
+        A broken or missing ``library.yaml`` is rewritten (the old one goes to the trash); a
+        ``skills/`` or ``trash/`` that is a file or a link is moved aside (a link is removed,
+        never what it points to); temporary leftovers are deleted; unreferenced files of healthy
+        skills and stray entries of ``skills/`` are moved to the trash. Broken skills and
+        unfinished learning are left as they are: their files may be needed to fix them.
+        """
+        actions = []
+        stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+        order = [self.trash_dir, self.skills_dir, self.root / "library.yaml"]
+        layout = [p for p in self.problems() if p.kind == "layout" and p.repairable]
+        for prob in sorted(layout, key=lambda p: order.index(p.path) if p.path in order else 3):
+            actions.append(self._repair_layout(prob, stamp))
+        self._layout = []
+        self.skills_dir.mkdir(exist_ok=True)
+        moved: dict[str, Path] = {}
+        for prob in self.problems():
+            if not prob.repairable:
+                continue
+            p = prob.path
+            if prob.kind == "leftover":
+                if p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p)
+                else:
+                    p.unlink(missing_ok=True)
+                actions.append(f"removed {p}")
+            elif prob.kind == "unreferenced":
+                skill = p.relative_to(self.skills_dir).parts[0]
+                if skill not in moved:
+                    moved[skill] = self._trash_path(skill, "unreferenced")
+                dest = moved[skill] / p.relative_to(self.skills_dir / skill)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(p, dest)
+                actions.append(f"moved {p} to {dest}")
+            elif prob.kind == "stray":
+                dest = self._trash_path("stray") / p.name
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(p, dest)
+                actions.append(f"moved {p} to {dest}")
+        return actions
+
+    def _repair_layout(self, prob: Problem, stamp: str) -> str:
+        p = prob.path
+        if p != self.trash_dir:
+            self.trash_dir.mkdir(exist_ok=True)
+        if p.is_symlink():
+            p.unlink()
+            done = f"removed the link {p}"
+        elif p.exists():
+            dest = (self.root if p == self.trash_dir else self.trash_dir) / f"{p.name}-{stamp}"
+            k = 2
+            while dest.exists():
+                dest, k = dest.with_name(f"{p.name}-{stamp}-{k}"), k + 1
+            os.replace(p, dest)
+            done = f"moved {p} to {dest}"
+        else:
+            done = f"created {p}"
+        if p.name == "library.yaml":
+            atomic_write_text(p, dump_yaml({"format": LIBRARY_FORMAT, "version": VERSION}))
+        else:
+            p.mkdir(exist_ok=True)
+        return done + (" and wrote a new one" if p.name == "library.yaml" and "created" not in done
+                       else "")
 
     # ------------------------------------------------------------------ writing
     def save_recordings(self, name: str, recordings: list[Recording]) -> list[Path]:
@@ -297,6 +532,7 @@ class SkillLibrary:
         """
         directory = self.path(name)
         demos = directory / "demos"
+        self._writable(demos)
         demos.mkdir(parents=True, exist_ok=True)
         index = _next_index(demos)
         paths = []
@@ -307,19 +543,24 @@ class SkillLibrary:
     def add(self, skill: Skill, overwrite: bool = False) -> Path:
         """Store ``skill`` atomically; returns its directory.
 
-        Recordings identical to ones already in the skill directory (e.g. saved first with
-        :meth:`save_recordings`) are reused, not duplicated. Replacing an existing skill
-        (``overwrite=True``) first copies the previous version, whole, into the trash.
+        The skill is checked first against the same rules as at load
+        (:mod:`skill_library.validation`). Recordings identical to ones already in the skill
+        directory (e.g. saved first with :meth:`save_recordings`) are reused, not duplicated.
+        Replacing an existing skill (``overwrite=True``) first copies the previous version,
+        whole, into the trash.
 
         Raises
         ------
         LibraryError
-            If a skill of that name exists and ``overwrite`` is false.
+            If a skill of that name exists and ``overwrite`` is false, the skill breaks a rule
+            (field named), or its directory is a symbolic link.
         """
         target = self.path(skill.name)
+        self._writable(target / "demos", self.trash_dir)
         if (target / SKILL_FILE).exists() and not overwrite:
             raise LibraryError(target / SKILL_FILE, "name",
                                f"a skill named {skill.name!r} exists (overwrite to replace it)")
+        validate_skill(skill, target / SKILL_FILE)
         if not target.exists():
             self._add_new(skill, target)
         else:
@@ -343,23 +584,25 @@ class SkillLibrary:
         backup = None
         if had_version:
             backup = self._trash_path(skill.name, "replaced")
-            shutil.copytree(target, backup, copy_function=_link_or_copy)
+            shutil.copytree(target, backup, symlinks=True, copy_function=_link_or_copy)
         existing = {}
         for p in sorted((target / "demos").glob("*.npz")):
+            if p.is_symlink() or p.name.startswith("."):
+                continue  # never read through a link, nor a temporary file
             try:
                 existing[f"demos/{p.name}"] = Recording.load(p)
-            except RecordingError:
-                continue  # a broken file is never reused, and never deleted
+            except Exception:  # a broken file is never reused, and never deleted
+                continue
         rels = _write_demos(target, skill.recordings, existing)
         atomic_write_text(target / SKILL_FILE, dump_yaml(skill_document(skill, rels)))
         # Committed. Files no version refers to any more leave the live directory.
         unused = [p for p in sorted((target / "demos").glob("*.npz"))
-                  if f"demos/{p.name}" not in rels]
+                  if f"demos/{p.name}" not in rels and not p.name.startswith(".")]
         if unused and backup is None:
             backup = self._trash_path(skill.name, "unused")
         for p in unused:
             kept = backup / "demos" / p.name
-            if kept.exists():
+            if kept.exists() or kept.is_symlink():
                 p.unlink()
             else:
                 kept.parent.mkdir(parents=True, exist_ok=True)
@@ -368,10 +611,11 @@ class SkillLibrary:
     def delete(self, name: str) -> Path:
         """Move skill ``name`` (its whole directory) to the trash; returns where it went."""
         directory = self.path(name)
+        self._writable(self.trash_dir)
         if not directory.is_dir():
             raise LibraryError(directory / SKILL_FILE, "(file)", f"no skill named {name!r}")
         dest = self._trash_path(name)
-        os.replace(directory, dest)
+        os.replace(directory, dest)  # a link is moved as a link, its target untouched
         self._cache.pop(name, None)
         return dest
 
@@ -383,26 +627,28 @@ class SkillLibrary:
         """
         skill = self.load(old)
         target = self.path(new)
-        if target.exists():
+        self._writable(self.path(old), target)
+        if target.exists() or target.is_symlink():
             raise LibraryError(target, "name", f"a skill (or recordings) named {new!r} exists")
         src = self.path(old)
         doc = load_yaml(src / SKILL_FILE)
         tmp = self.skills_dir / f".tmp-{new}-{secrets.token_hex(4)}"
         try:
-            shutil.copytree(src, tmp, copy_function=_link_or_copy)
+            shutil.copytree(src, tmp, symlinks=True, copy_function=_link_or_copy)
             atomic_write_text(tmp / SKILL_FILE,
                               dump_yaml(skill_document(renamed(skill, new), doc["demos"])))
             os.replace(tmp, target)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-        copy = load_skill_dir(target, new)  # the copy is complete before the original goes
+        copy = load_skill_dir(target, new, confine=True)  # complete before the original goes
         self._cache[new] = (_signature(target), copy)
         shutil.rmtree(src)
         self._cache.pop(old, None)
         return target
 
     def _trash_path(self, name: str, tag: str = "") -> Path:
+        self._writable(self.trash_dir)
         self.trash_dir.mkdir(exist_ok=True)
         stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
         base = f"{name}-{stamp}" + (f"-{tag}" if tag else "")
@@ -454,6 +700,23 @@ def _signature(directory: Path) -> tuple:
             continue
         sig.append((f.name, st.st_mtime_ns, st.st_size, st.st_ino))
     return tuple(sig)
+
+
+def _temp_files(directory: Path, recurse: bool = True) -> list[Path]:
+    """Temporary files of interrupted atomic writes (``.NAME.XXXX.tmp``) in ``directory``."""
+    found = directory.rglob(".*.tmp") if recurse else directory.glob(".*.tmp")
+    return sorted(p for p in found if p.is_file() or p.is_symlink())
+
+
+def _leftover_file(f: Path) -> Problem:
+    return Problem("leftover", f, "(file)", "temporary file left over from an interrupted write",
+                   True)
+
+
+def _referenced(file: Path) -> list[str]:
+    """The recordings a (loadable) ``skill.yaml`` names, as relative POSIX paths."""
+    demos = load_yaml(file).get("demos", [])
+    return [PurePosixPath(d).as_posix() for d in demos]
 
 
 def _next_index(demos: Path) -> int:

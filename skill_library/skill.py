@@ -24,8 +24,10 @@ MIN_DEMOS = 2
 def validate_name(name: object) -> str:
     """Return ``name`` if it is a valid skill name, else raise ValueError saying why."""
     if not isinstance(name, str) or NAME_PATTERN.fullmatch(name) is None:
+        shown = repr(name) if len(repr(name)) <= 80 else \
+            f"{repr(name)[:80]}... ({len(name) if isinstance(name, str) else '?'} characters)"
         raise ValueError(
-            f"skill name {name!r} is not snake_case: use a lowercase letter then [a-z0-9_], "
+            f"skill name {shown} is not snake_case: use a lowercase letter then [a-z0-9_], "
             "at most 64 characters"
         )
     return name

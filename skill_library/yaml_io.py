@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from core.robot.recording import Recording
+from core.robot.recording import RECORDING_BOUNDS, Recording, check_recording
+from core.tpkmp.serial import FieldError
 from skill_library.errors import LibraryError
 
 __all__ = [
@@ -55,32 +56,77 @@ def to_plain(obj: Any) -> Any:
     raise TypeError(f"cannot store a {type(obj).__name__} in YAML")
 
 
+class _NoAliasDumper(_Dumper):
+    """The safe dumper, never writing anchors or aliases (the loader refuses them)."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+
+MAX_YAML_BYTES = 16 * 2**20
+"""Largest skill file read (16 MiB: a seed skill is 0.2 MB, its export 1.5 MB; the C parser
+reads about 3 MB/s of numbers, so this bounds a load to a few seconds)."""
+
+
 def dump_yaml(data: Any) -> str:
     """Safe-dump plain data (numpy converted); innermost lists of scalars in flow style."""
-    return yaml.dump(to_plain(data), Dumper=_Dumper, sort_keys=False, default_flow_style=None,
-                     allow_unicode=True, width=100)
+    return yaml.dump(to_plain(data), Dumper=_NoAliasDumper, sort_keys=False,
+                     default_flow_style=None, allow_unicode=True, width=100)
+
+
+def _refuse_references(text: str, file: str | os.PathLike) -> None:
+    """Refuse anchors, aliases and explicit tags (CLASP never writes them): an alias can expand
+    a small file into gigabytes or a cycle, a tag into a type the library never stores."""
+    if not any(c in text for c in "&*!"):
+        return  # no event can carry an anchor, an alias or a tag
+    for ev in yaml.parse(text, Loader=_Loader):
+        what = None
+        if isinstance(ev, yaml.AliasEvent):
+            what = f"an alias (*{ev.anchor[:40]})"
+        elif getattr(ev, "anchor", None):
+            what = f"an anchor (&{ev.anchor[:40]})"
+        elif getattr(ev, "tag", None):  # the parser reports a tag only when one is written
+            what = f"an explicit tag ({ev.tag[:60]})"
+        if what is not None:
+            line = ev.start_mark.line + 1 if ev.start_mark is not None else "?"
+            raise LibraryError(file, "(document)", f"not valid YAML for CLASP: uses {what} at "
+                               f"line {line} (skill files have no anchors, aliases or tags)")
 
 
 def parse_yaml(text: str, file: str | os.PathLike) -> Any:
-    """Safe-load ``text``; a syntax error becomes a :class:`LibraryError` naming ``file``."""
+    """Safe-load ``text`` (no anchors, aliases or tags); errors become a :class:`LibraryError`
+    naming ``file`` (and the line of a syntax error)."""
     try:
+        _refuse_references(text, file)
         return yaml.load(text, Loader=_Loader)  # = yaml.safe_load, libyaml's C loader if present
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise LibraryError(file, "(document)", f"not valid YAML{where}: {problem}") from exc
+    except (RecursionError, MemoryError) as exc:
+        raise LibraryError(file, "(document)", f"cannot be parsed ({type(exc).__name__})") from exc
 
 
-def load_yaml(path: str | os.PathLike) -> Any:
-    """Read and safe-load a YAML file; unreadable or malformed files raise LibraryError."""
+def load_yaml(path: str | os.PathLike, max_bytes: int = MAX_YAML_BYTES) -> Any:
+    """Read and safe-load a YAML file of at most ``max_bytes``; unreadable, oversized or
+    malformed files raise LibraryError."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > max_bytes:
+            raise LibraryError(path, "(file)", f"is {size} bytes; allowed: at most {max_bytes}")
+        data = path.read_bytes()
     except FileNotFoundError as exc:
         raise LibraryError(path, "(file)", "does not exist") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LibraryError(path, "(file)", f"cannot be read ({exc})") from exc
+    except OSError as exc:
+        raise LibraryError(path, "(file)", f"cannot be read ({exc.strerror or exc})") from exc
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise LibraryError(path, "(file)", f"is not UTF-8 text (byte 0x{data[exc.start]:02x} at "
+                           f"line {line})") from exc
     return parse_yaml(text, path)
 
 
@@ -123,40 +169,36 @@ def recording_to_plain(rec: Recording) -> dict[str, Any]:
 
 
 def recording_from_plain(d: Any, file: str | os.PathLike, field: str) -> Recording:
-    """Validate plain data from :func:`recording_to_plain` and build the Recording.
+    """Validate plain data from :func:`recording_to_plain` and build the Recording (the bounds
+    of :data:`core.robot.recording.RECORDING_BOUNDS`, as for a recording file).
 
     Raises
     ------
     LibraryError
-        Naming ``file`` and ``field.<key>`` for a missing key, a wrong shape, a non-finite value.
+        Naming ``file`` and ``field.<key>`` for a missing key, a wrong shape, a value out of
+        range.
     """
     prefix = f"{field}."
+    if not isinstance(d, dict):
+        raise LibraryError(file, field, f"must be a mapping, got {type(d).__name__}")
+    limit = RECORDING_BOUNDS["samples"].hi
     arrays: dict[str, np.ndarray] = {}
-    H = None
-    for key, tail in _SHAPES.items():
+    for key in _SHAPES:
         raw = require(d, key, list, file, prefix)
+        if len(raw) > limit:
+            raise LibraryError(file, prefix + key, f"has {len(raw)} samples; allowed: at most "
+                               f"{limit}")
         try:
-            a = np.asarray(raw, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise LibraryError(file, prefix + key, f"is not a numeric array ({exc})") from exc
-        H = a.shape[0] if H is None and a.ndim >= 1 else H
-        if H is None or H < 2 or a.shape != (H, *tail):
+            arrays[key] = np.asarray(raw, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
             raise LibraryError(file, prefix + key,
-                               f"has shape {a.shape}, expected {(H, *tail)} with H >= 2")
-        if not np.all(np.isfinite(a)):
-            raise LibraryError(file, prefix + key, "holds non-finite values")
-        arrays[key] = a
-    rate = require(d, "rate", (int, float), file, prefix)
-    objects = d.get("objects", [])
-    objects_end = d.get("objects_end", [])
-    meta = d.get("meta", {})
-    for key, value, kind in (("objects", objects, list), ("objects_end", objects_end, list),
-                             ("meta", meta, dict)):
-        if not isinstance(value, kind):
-            raise LibraryError(file, prefix + key,
-                               f"must be {kind.__name__}, got {type(value).__name__}")
+                               f"is not a numeric array ({str(exc)[:200]})") from exc
+    header = {"rate": require(d, "rate", (int, float), file, prefix),
+              "objects": d.get("objects", []), "objects_end": d.get("objects_end", []),
+              "meta": d.get("meta", {})}
     try:
-        return Recording(**arrays, objects=objects, objects_end=objects_end, meta=dict(meta),
-                         rate=float(rate))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise LibraryError(file, prefix + "objects", f"invalid object entry ({exc})") from exc
+        check_recording(arrays, header)
+    except FieldError as exc:
+        raise LibraryError(file, prefix + exc.field, exc.detail) from exc
+    return Recording(**arrays, objects=header["objects"], objects_end=header["objects_end"],
+                     meta=dict(header["meta"]), rate=float(header["rate"]))

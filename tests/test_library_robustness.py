@@ -57,7 +57,7 @@ SKILL_YAML_CASES = {
     "wrong_version": (lambda d: d.update(version=7), "field version: is 7 (written by a newer"),
     "wrong_format": (lambda d: d.update(format="clasp-skil"), "field format: is 'clasp-skil'"),
     "no_model": (lambda d: d.pop("model"), "field model: is missing"),
-    "model_shape": (lambda d: d["model"].update(version="x"), "field model: ValueError"),
+    "model_shape": (lambda d: d["model"].update(version="x"), "field model.version: is 'x'"),
     "schema": (lambda d: d["schema"].pop("parameters"), "field schema: SchemaError"),
     "name": (lambda d: d.update(name="put_apple"), "field name: is 'put_apple' but the dir"),
     "schema_name": (lambda d: d["schema"].update(skill_name="zzz"),
@@ -183,9 +183,12 @@ def test_interrupted_overwrite_keeps_previous_version(lib, skills, monkeypatch):
     fresh = SkillLibrary(lib.root)
     loaded = fresh.load("pick_and_place")
     np.testing.assert_array_equal(predict(loaded.model).position, before)
-    assert len(loaded.recordings) == 3 and fresh.check() == []
-    # the new raw recordings were written before the crash and are still on disk
+    assert len(loaded.recordings) == 3
+    # the new raw recordings were written before the crash and are still on disk; check
+    # reports them as unreferenced (nothing is broken)
     assert len(list((fresh.path("pick_and_place") / "demos").glob("*.npz"))) == 5
+    assert [(p.kind, p.path.name) for p in fresh.problems()] == [
+        ("unreferenced", "demo_003.npz"), ("unreferenced", "demo_004.npz")]
     fresh.add(newer, overwrite=True)
     assert len(fresh.load("pick_and_place").recordings) == 2
 

@@ -11,6 +11,7 @@ import yaml
 from library_support import make_schema, make_skill, predict, single_blas_thread
 
 from core.robot.recording import Recording
+from core.tpkmp import compose
 from skill_library import LibraryError, Skill, SkillLibrary, make_provenance
 
 
@@ -174,7 +175,8 @@ def test_skill_rules(skill):
 def test_composed_skill_without_recordings_round_trips(lib, skill):
     prov = make_provenance(parents=[{"skill": "pick_a", "frame": "apple"},
                                     {"skill": "place_b", "frame": "plate"}])
-    lib.add(Skill("composed", skill.model, make_schema("composed"), [], prov))
+    model = compose([(skill.model, "apple"), (skill.model, "plate")])
+    lib.add(Skill("composed", model, make_schema("composed"), [], prov))
     s = lib.load("composed")
     assert s.recordings == [] and s.provenance["parents"][1] == {"skill": "place_b",
                                                                  "frame": "plate"}

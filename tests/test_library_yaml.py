@@ -119,7 +119,7 @@ def test_bad_exports_name_file_and_field(tmp_path, lib):
             "position"].pop(),
         "field demonstrations[0].gripper: is missing": lambda d: d["demonstrations"][0].pop(
             "gripper"),
-        "field model: ValueError": setter("not a list", "model", "version"),
+        "field model.version: is 'not a list'": setter("not a list", "model", "version"),
         "field provenance.n_demos: must be int": setter("three", "provenance", "n_demos"),
         "field demonstrations: skill 'pick_and_place' has 1 recordings": lambda d: d.__setitem__(
             "demonstrations", d["demonstrations"][:1]),
