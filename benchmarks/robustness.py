@@ -818,7 +818,8 @@ def library_corruptions(bomb: Path) -> dict:
         "object_huge_pose": obj_edit(lambda o: o.update(position=[1e308, 0, 0])),
         "object_is_list": edit_header(lambda h: {**h, "objects": [[1, 2, 3]]}),
         "objects_not_list": edit_header(lambda h: {**h, "objects": "apple"}),
-        "meta_deep": edit_header(lambda h: {**h, "meta": json.loads("[" * 5000 + "]" * 5000)}),
+        "meta_deep": lambda r: _npz(demo(r), b'{"version": 1, "rate": 100.0, "meta": {"x": '
+                                    + b"[" * 5000 + b"]" * 5000 + b"}}", arrays(r)),
         "header_not_json": lambda r: _npz(demo(r), b"\xff\xfe{", arrays(r)),
         "header_huge": lambda r: _npz(demo(r), {"version": 1, "meta": {"x": "a" * 60_000_000}},
                                       arrays(r)),
@@ -1086,7 +1087,7 @@ def probe_commands(work: Path) -> dict:
         counts["bidi_shown"] += any(c in text for c in BIDI)
         counts["longest_line"] = max(counts["longest_line"], longest)
         if name in ("binary_garbage", "latin1_line"):
-            counts["decode_error_without_line"] += not ("line" in text and str(path) in text)
+            counts["decode_error_without_line"] += f"{path}: line " not in text
         details[name] = {"code": r["code"], "traceback": tb, "longest_line": longest,
                          "seconds": r.get("seconds"),
                          "tail": "\n".join(ln[:200] for ln in lines[-3:])}

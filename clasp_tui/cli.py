@@ -89,6 +89,13 @@ def main(argv: list[str] | None = None) -> int:
                        reasoner=args.reasoner, perception=args.perception)
     except KeyboardInterrupt:
         return 130
+    except ValueError as exc:  # a LibraryError (broken library.yaml or layout): one line
+        from skill_library.errors import LibraryError
+
+        if not isinstance(exc, LibraryError):
+            raise
+        print(f"clasp: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

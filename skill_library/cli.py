@@ -40,7 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("file", metavar="FILE")
     imp.add_argument("--name", metavar="N", help="store under this name")
     imp.add_argument("--overwrite", action="store_true", help="replace a skill of that name")
-    sub.add_parser("check", parents=[common], help="validate every file; list the problems")
+    chk = sub.add_parser("check", parents=[common], help="validate every file; list the problems")
+    chk.add_argument("--repair", action="store_true",
+                     help="remove temporary leftovers, move unreferenced files to the trash")
     dele = sub.add_parser("delete", parents=[common], help="move a skill to the trash")
     dele.add_argument("name", metavar="NAME")
     ren = sub.add_parser("rename", parents=[common], help="rename a skill")
@@ -62,6 +64,11 @@ def library_main(argv: list[str]) -> int:
             lib = SkillLibrary.init(target, empty=args.empty)
             print(f"library {lib.root}: {len(lib)} skills ({', '.join(lib.names()) or 'none'})")
             return 0
+        if args.action == "check":  # opens a library whose layout is broken, to repair it
+            target = Path(root).expanduser() if root else SkillLibrary.default_root()
+            lib = SkillLibrary(target, strict=False) if target.exists() else \
+                SkillLibrary.ensure(target)
+            return _check(lib, args)
         lib = SkillLibrary.ensure(root)
         return _ACTIONS[args.action](lib, args)
     except (LibraryError, OSError) as exc:
@@ -74,8 +81,8 @@ def _list(lib: SkillLibrary, args: argparse.Namespace) -> int:
     for name in lib.names():
         try:
             s = lib.load(name)
-        except LibraryError as exc:
-            print(f"warning: {exc}", file=sys.stderr)
+        except LibraryError as exc:  # listed, with the reason: a broken skill is not hidden
+            rows.append((name, "-", "broken", f"[broken] {exc}".replace("\n", " ")))
             continue
         rows.append((name, ",".join(s.frame_names), f"{len(s.recordings)} demos", s.explanation))
     widths = [max((len(r[i]) for r in rows), default=0) for i in range(3)]
@@ -120,10 +127,18 @@ def _import(lib: SkillLibrary, args: argparse.Namespace) -> int:
 
 
 def _check(lib: SkillLibrary, args: argparse.Namespace) -> int:
-    problems = lib.check()
+    if getattr(args, "repair", False):
+        for line in lib.repair():
+            print(line)
+    problems = lib.problems()
     for p in problems:
-        print(p)
-    print(f"{len(lib)} skills, {len(problems)} problems", file=sys.stderr)
+        print(p.message.replace("\n", " "))
+    kinds = {k: sum(p.kind == k for p in problems) for k in
+             ("layout", "broken", "unreferenced", "leftover", "pending", "stray")}
+    summary = ", ".join(f"{n} {k}" for k, n in kinds.items() if n) or "no problems"
+    hint = "; `clasp library check --repair` fixes the rest" \
+        if any(p.repairable for p in problems) else ""
+    print(f"{len(lib.names())} skills: {summary}{hint}", file=sys.stderr)
     return 1 if problems else 0
 
 

@@ -197,8 +197,7 @@ def skill_from_export(doc: Any, file: str | os.PathLike) -> Skill:
     model = _model(require(doc, "model", dict, file), file)
     frames = doc.get("frames", list(model.frame_names))
     if frames != list(model.frame_names):
-        raise LibraryError(file, "frames",
-                           f"{show(frames)} differ from the model's frames "
+        raise LibraryError(file, "frames", f"is {show(frames)}; allowed: the model's frames "
                            f"{list(model.frame_names)}")
     provenance = _provenance(doc.get("provenance", {}), file)
     demos = require(doc, "demonstrations", list, file)

@@ -288,12 +288,12 @@ class SkillLibrary:
                 if entry.is_dir() and (entry / SKILL_FILE).is_file():
                     skill = load_skill_dir(entry)
                     if skill.name not in self:
-                        self.add(skill)
+                        self._store(skill, False, validate=False)  # validated as it was read
                         installed.append(skill.name)
                 elif entry.suffix in (".yaml", ".yml") and entry.is_file():
                     skill = skill_from_export(load_yaml(entry), entry)
                     if skill.name not in self:
-                        self.add(skill)
+                        self._store(skill, False, validate=False)  # validated as it was read
                         installed.append(skill.name)
             except LibraryError as exc:
                 warnings.warn(f"seed skipped: {exc}", stacklevel=2)
@@ -555,12 +555,17 @@ class SkillLibrary:
             If a skill of that name exists and ``overwrite`` is false, the skill breaks a rule
             (field named), or its directory is a symbolic link.
         """
+        return self._store(skill, overwrite, validate=True)
+
+    def _store(self, skill: Skill, overwrite: bool, validate: bool) -> Path:
+        """:meth:`add`; ``validate=False`` for a skill just read from a validated file."""
         target = self.path(skill.name)
         self._writable(target / "demos", self.trash_dir)
         if (target / SKILL_FILE).exists() and not overwrite:
             raise LibraryError(target / SKILL_FILE, "name",
                                f"a skill named {skill.name!r} exists (overwrite to replace it)")
-        validate_skill(skill, target / SKILL_FILE)
+        if validate:
+            validate_skill(skill, target / SKILL_FILE)
         if not target.exists():
             self._add_new(skill, target)
         else:
@@ -684,7 +689,7 @@ class SkillLibrary:
                 skill = renamed(skill, name)
             except ValueError as exc:
                 raise LibraryError(path, "name", str(exc)) from exc
-        self.add(skill, overwrite=overwrite)
+        self._store(skill, overwrite, validate=False)  # validated as it was read
         return skill
 
 

@@ -61,8 +61,12 @@ SCHEMA_LIMITS = {"name": 64, "text": 4096, "list": 32, "parameters": 8, "primiti
 
 PROVENANCE_LIMITS = {"created": 64, "text": 256, "n_demos": Bound(0, 50, integer=True),
                      "parents": Bound(0, 8, integer=True)}
-"""Provenance bounds: characters of ``created`` and of ``scene`` / ``demonstrator`` /
-``frames``, the demonstration count, the number of parents."""
+"""Provenance bounds: characters of ``created`` and of ``scene`` / ``demonstrator``, the
+demonstration count, the number of parents; other entries are small plain data
+(:data:`core.tpkmp.serial.PLAIN_LIMITS`)."""
+
+FRAME_CONVENTIONS = ("anchored", "centre")
+"""How the skill's frames sit on their objects (:mod:`core.assistant.frames`)."""
 
 MAX_RECORDINGS = 50
 """Recordings a skill may hold (a learned skill is trained on 2 to 5)."""
@@ -179,9 +183,12 @@ def check_provenance(d: Any, file: str | os.PathLike) -> dict:
     try:
         if "created" in d:
             _text(d["created"], ".created", PROVENANCE_LIMITS["created"])
-        for key in ("scene", "demonstrator", "frames"):
+        for key in ("scene", "demonstrator"):
             if key in d:
                 _text(d[key], f".{key}", PROVENANCE_LIMITS["text"])
+        if "frames" in d and d["frames"] not in FRAME_CONVENTIONS:
+            raise FieldError(".frames", f"is {show(d['frames'])}; allowed: one of "
+                             f"{', '.join(FRAME_CONVENTIONS)}")
         if "n_demos" in d:
             PROVENANCE_LIMITS["n_demos"].check(".n_demos", d["n_demos"])
         parents = d.get("parents", [])

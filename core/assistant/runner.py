@@ -7,8 +7,9 @@ import sys
 from pathlib import Path
 
 from core.assistant.events import Event
+from core.assistant.text import MAX_LINE, QUOTE_LIMIT, clean_line, quote
 
-__all__ = ["decide_main", "format_event", "run_file"]
+__all__ = ["decide_main", "format_event", "read_command_lines", "run_file"]
 
 
 def format_event(ev: Event) -> str:
@@ -24,23 +25,37 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
     ``/library DIR``; a demonstration request is answered by the next line.
     """
     from core.assistant.session import Assistant
+    from skill_library.errors import LibraryError
 
     out = out or sys.stdout
     try:
-        lines = Path(path).read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        print(f"clasp run: cannot read {path}: {exc}", file=sys.stderr)
+        lines = read_command_lines(path)
+    except (OSError, ValueError) as exc:
+        print(f"clasp run: {exc}", file=sys.stderr)
         return 2
 
     def emit(ev: Event) -> None:
         print(ev.to_json() if as_json else format_event(ev), file=out, flush=True)
 
     errors = 0
-    assistant = Assistant(library=library, reasoner=reasoner or "embedded", emit=emit)
     try:
-        for raw in lines:
-            line = raw.strip()
+        assistant = Assistant(library=library, reasoner=reasoner or "embedded", emit=emit)
+    except LibraryError as exc:  # a broken library.yaml or layout: one line, the repair named
+        print(f"clasp run: {exc}", file=sys.stderr)
+        return 2
+    try:
+        for number, raw in enumerate(lines, 1):
+            line, note = clean_line(raw.strip())
+            line = line.strip()
             if not line or line.startswith("#"):
+                continue
+            if note:
+                emit(Event("info", f"{path}:{number}: {note}; the command read is {quote(line)}",
+                           {"line": number, "removed": note, "text": line[:QUOTE_LIMIT]}))
+            if len(line) > MAX_LINE:
+                emit(Event("error", f"{path}:{number}: a command of {len(line)} characters; "
+                           f"at most {MAX_LINE}: {quote(line)}", {"line": number}))
+                errors += 1
                 continue
             if not as_json:
                 print(f"> {line}", file=out, flush=True)
@@ -48,6 +63,27 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
     finally:
         assistant.close()
     return 1 if errors else 0
+
+
+def read_command_lines(path: str | Path) -> list[str]:
+    """The lines of a command file (UTF-8; a byte-order mark is skipped).
+
+    Raises
+    ------
+    ValueError
+        Naming the file, the line and the column of the first byte that is not UTF-8 (nothing
+        of the file is run then).
+    """
+    data = Path(path).read_bytes()
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    try:
+        return data.decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise ValueError(f"{path}: line {line}, column {column}: not UTF-8 text (byte "
+                         f"0x{data[exc.start]:02x}); nothing was run") from exc
 
 
 def decide_main(command: str, scene: str, library: str | None = None, as_json: bool = False,

@@ -15,6 +15,7 @@ from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
 from core.assistant.frames import skill_frames
 from core.assistant.learn import learn_skill
+from core.assistant.text import MAX_LINE, clean_line, quote
 from core.perception.types import Observation
 from core.vlm.reasoner import Reasoner, make_reasoner
 from skill_library.library import SkillLibrary
@@ -288,30 +289,57 @@ class Assistant:
 
     # ------------------------------------------------------------------ slash commands
     def _slash(self, line: str) -> None:
-        argv = shlex.split(line[1:])
+        line, _ = clean_line(line)
+        if len(line) > MAX_LINE:
+            raise ValueError(f"a command of {len(line)} characters (at most {MAX_LINE}): "
+                             f"{quote(line)}")
+        try:
+            argv = shlex.split(line[1:])
+        except ValueError as exc:  # e.g. an unclosed quote
+            raise ValueError(f"cannot read {quote(line)} ({exc}); try /help") from None
+        if not argv:
+            raise ValueError("usage: /COMMAND [ARGS], one of " + ", ".join(SLASH_USAGE.values()))
         cmd, args = argv[0].lower(), argv[1:]
+        usage = SLASH_USAGE.get(cmd, "")
         if cmd == "scene":
             seed = None
             if "--seed" in args:
                 i = args.index("--seed")
-                seed = int(args[i + 1])
+                if i + 1 >= len(args):
+                    raise ValueError(f"usage: {usage} (--seed needs a number)")
+                try:
+                    seed = int(args[i + 1])
+                except ValueError:
+                    raise ValueError(f"usage: {usage} (the seed {quote(args[i + 1])} is not an "
+                                     "integer)") from None
                 del args[i:i + 2]
-            if not args:
-                raise ValueError("usage: /scene NAME [--seed N]")
+            if len(args) != 1 or len(args[0]) > 64:
+                raise ValueError(f"usage: {usage}" + (f" (not a scene: {quote(args[0], 64)})"
+                                                      if len(args) == 1 else ""))
             self.load_scene(args[0], seed)
         elif cmd == "perception":
             if not args or args[0] not in ("vision", "manual", "truth"):
-                raise ValueError("usage: /perception vision|manual|truth [SCENE_FILE]")
-            self.perception_mode = args[0]
+                raise ValueError(f"usage: {usage}")
+            cameras = self.cameras
+            if len(args) > 1 and args[0] == "vision":
+                if not args[1].isdigit() or not 1 <= int(args[1]) <= 8:
+                    raise ValueError(f"usage: {usage} (cameras: a number from 1 to 8, not "
+                                     f"{quote(args[1], 64)})")
+                cameras = int(args[1])
+            self.perception_mode, self.cameras = args[0], cameras
             if args[0] == "manual" and len(args) > 1:
                 self.scene_file = args[1]
-            if len(args) > 1 and args[0] == "vision":
-                self.cameras = int(args[1])
             self.emit("info", f"perception: {self.perception_mode}", mode=self.perception_mode)
         elif cmd == "library":
-            if not args:
-                raise ValueError("usage: /library DIR")
-            self.library = SkillLibrary.ensure(args[0])
+            if len(args) != 1 or len(args[0]) > 1024:
+                raise ValueError(f"usage: {usage}" + (f" (a path of at most 1024 characters, "
+                                                      f"not {quote(args[0])})"
+                                                      if len(args) == 1 else ""))
+            try:
+                self.library = SkillLibrary.ensure(args[0])
+            except OSError as exc:
+                raise ValueError(f"cannot open the library {quote(args[0])}: "
+                                 f"{exc.strerror or exc}") from None
             self.emit("info", f"library: {self.library.root} ({len(self.library)} skills)",
                       library=str(self.library.root))
         elif cmd == "symmetry":
@@ -324,7 +352,19 @@ class Assistant:
                       "/perception vision|manual|truth, /library DIR, /symmetry on|off.",
                       text=names)
         else:
-            raise ValueError(f"unknown command /{cmd}; try /help")
+            shown = f"/{cmd}" if len(cmd) <= 64 else quote(f"/{cmd}", 64)
+            raise ValueError(f"unknown command {shown}; try /help")
+
+
+SLASH_USAGE = {
+    "scene": "/scene NAME [--seed N]",
+    "perception": "/perception vision [CAMERAS]|manual [SCENE_FILE]|truth",
+    "library": "/library DIR",
+    "symmetry": "/symmetry on|off",
+    "skills": "/skills",
+    "help": "/help",
+}
+"""The slash commands and their arguments (what a usage error says)."""
 
 
 def judge(world, skill: Skill, bindings: dict[str, str], result) -> dict:

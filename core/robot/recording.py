@@ -231,6 +231,11 @@ def check_recording(arrays: dict[str, np.ndarray], header: dict) -> None:
     FieldError
         Naming the field, its value and the allowed range (see :data:`RECORDING_BOUNDS`).
     """
+    with np.errstate(all="ignore"):  # huge values are reported, not warned about
+        _check_recording(arrays, header)
+
+
+def _check_recording(arrays: dict[str, np.ndarray], header: dict) -> None:
     time_ = np.asarray(arrays["time"])
     H = time_.shape[0] if time_.ndim == 1 else -1
     for key, tail in _ARRAYS.items():

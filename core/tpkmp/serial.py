@@ -177,7 +177,9 @@ def _array(field: str, value: Any, shape: tuple, bound: Bound | None = None) -> 
     except (TypeError, ValueError, OverflowError):
         arr = None
     if arr is None:
-        raise FieldError(field, "is not an array of numbers (ragged, or holds a non-number)")
+        where, what = _locate(value, len(shape))
+        raise FieldError(f"{field}{where}", f"is {show(what)}; allowed: numbers in an array of "
+                         f"shape ({'x'.join('N' if w is None else str(w) for w in shape)})")
     want = tuple(arr.shape[i] if w is None else w for i, w in enumerate(shape)) \
         if arr.ndim == len(shape) else shape
     if arr.ndim != len(shape) or arr.shape != want or 0 in arr.shape:
@@ -193,6 +195,32 @@ def _array(field: str, value: Any, shape: tuple, bound: Bound | None = None) -> 
         raise FieldError(f"{field}{list(where)}", f"is {show(float(arr[where]))}; "
                          f"allowed: {allowed}")
     return arr
+
+
+def _locate(value: Any, ndim: int) -> tuple[str, Any]:
+    """The index (``"[3][1]"``) and value of the first entry of a nested list that breaks an
+    array of ``ndim`` dimensions: a non-number, or a row of another length than the first."""
+    path, node = "", value
+    for _ in range(ndim):
+        if not isinstance(node, list):
+            return path, node
+        lengths = [len(v) if isinstance(v, list) else -1 for v in node]
+        bad = next((i for i, n in enumerate(lengths) if n != lengths[0]), None)
+        if bad is None:
+            bad = next((i for i, v in enumerate(node) if not _numeric_tree(v)), 0)
+        path, node = f"{path}[{bad}]", node[bad] if node else node
+    return path, node
+
+
+def _numeric_tree(v: Any) -> bool:
+    stack = [v]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, list):
+            stack.extend(x)
+        elif isinstance(x, bool) or not isinstance(x, int | float):
+            return False
+    return True
 
 
 def _mapping(field: str, value: Any) -> dict:
@@ -360,6 +388,11 @@ def validate_tpkmp_dict(data: Any, where: str = "model") -> None:
         Naming the field (``model.locals.object.kmp.sigma[12]``), its value and the allowed
         range.
     """
+    with np.errstate(all="ignore"):  # huge values are reported, not warned about
+        _validate_tpkmp(data, where)
+
+
+def _validate_tpkmp(data: Any, where: str) -> None:
     from core.tpkmp.model import TPKMP_VERSION
 
     data = _mapping(where, data)
