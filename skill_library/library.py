@@ -695,15 +695,18 @@ class SkillLibrary:
 
 # ---------------------------------------------------------------------- helpers
 def _signature(directory: Path) -> tuple:
-    """What changes whenever a skill's files change: (name, mtime_ns, size, inode) of each."""
-    files = [directory / SKILL_FILE, *sorted((directory / "demos").glob("*.npz"))]
+    """What changes whenever a skill's files change: (name, mode, mtime_ns, size, inode) of the
+    directory, its ``demos`` directory and each file, not following links (a file replaced by a
+    link changes it)."""
+    files = [directory, directory / "demos", directory / SKILL_FILE,
+             *sorted((directory / "demos").glob("*.npz"))]
     sig = []
     for f in files:
         try:
-            st = f.stat()
-        except FileNotFoundError:
+            st = f.lstat()
+        except OSError:
             continue
-        sig.append((f.name, st.st_mtime_ns, st.st_size, st.st_ino))
+        sig.append((f.name, st.st_mode, st.st_mtime_ns, st.st_size, st.st_ino))
     return tuple(sig)
 
 
