@@ -104,9 +104,12 @@ def test_broken_skill_is_reported_not_fatal(root, capsys, skill):
     lib = SkillLibrary(root)
     lib.add(make_skill("other", model=skill.model))
     (lib.path("other") / "skill.yaml").write_text("version: 1\n")
-    code, out, err = _run(capsys, "list", "--library", root)
-    assert code == 0 and out.split()[0] == "pick_and_place" and len(out.splitlines()) == 1
-    assert "other/skill.yaml: field format: is missing" in err
+    code, out, _ = _run(capsys, "list", "--library", root)
+    # listed as broken, with the reason, in name order
+    good, broken = sorted(out.splitlines(), key=lambda ln: not ln.startswith("pick"))
+    assert code == 0 and good.split()[0] == "pick_and_place" and "[broken]" not in good
+    assert broken.split()[0] == "other" and "[broken]" in broken
+    assert "other/skill.yaml: field format: is missing" in broken
     code, out, _ = _run(capsys, "check", "--library", root)
     assert code == 1 and "field format" in out
 
