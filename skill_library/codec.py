@@ -199,6 +199,9 @@ def skill_from_export(doc: Any, file: str | os.PathLike) -> Skill:
     if frames != list(model.frame_names):
         raise LibraryError(file, "frames", f"is {show(frames)}; allowed: the model's frames "
                            f"{list(model.frame_names)}")
+    if "duration" in doc and doc["duration"] != model.duration:
+        raise LibraryError(file, "duration", f"is {show(doc['duration'])}; allowed: the model's "
+                           f"duration ({model.duration!r} s)")
     provenance = _provenance(doc.get("provenance", {}), file)
     demos = require(doc, "demonstrations", list, file)
     if len(demos) > MAX_RECORDINGS:

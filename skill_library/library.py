@@ -91,6 +91,8 @@ def load_skill_dir(directory: str | os.PathLike, expected_name: str | None = Non
     try:
         if confine:
             _refuse_link(directory, file, "reads")
+            if file.exists() and not file.is_file():  # a FIFO would block the read
+                raise LibraryError(file, "(file)", "is not a regular file")
         name, model, schema, provenance, demos = read_skill_document(load_yaml(file), file)
         if expected_name is not None and name != expected_name:
             raise LibraryError(file, "name", f"is {name!r} but the directory is {expected_name!r}")
@@ -228,8 +230,9 @@ class SkillLibrary:
     def _check_meta(self, meta: Path) -> None:
         """A ``library.yaml`` that is unreadable or invalid is a layout problem (repairable,
         unless a newer CLASP wrote it)."""
-        if meta.is_symlink():
-            self._layout.append(Problem("layout", meta, "(file)", "is a symbolic link", True))
+        if meta.is_symlink() or not meta.is_file():
+            what = "a symbolic link" if meta.is_symlink() else "not a regular file"
+            self._layout.append(Problem("layout", meta, "(file)", f"is {what}", True))
             return
         try:
             check_format(load_yaml(meta, max_bytes=2**16), LIBRARY_FORMAT, meta)
@@ -415,12 +418,17 @@ class SkillLibrary:
         """Every broken skill, unreferenced file, temporary leftover, unfinished learning, stray
         entry and layout problem, in directory order."""
         out = list(self._layout)
-        if not self._layout:
-            meta = self.root / "library.yaml"
-            try:
-                check_format(load_yaml(meta, max_bytes=2**16), LIBRARY_FORMAT, meta)
-            except LibraryError as exc:
-                out.append(Problem.of("layout", exc, "newer" not in exc.detail))
+        meta = self.root / "library.yaml"
+        if not self._layout:  # (re)read: it may have changed since the library was opened
+            if meta.is_symlink() or not meta.is_file():
+                what = "a symbolic link" if meta.is_symlink() else \
+                    "not a regular file" if meta.exists() else "missing"
+                out.append(Problem("layout", meta, "(file)", f"is {what}", True))
+            else:
+                try:
+                    check_format(load_yaml(meta, max_bytes=2**16), LIBRARY_FORMAT, meta)
+                except LibraryError as exc:
+                    out.append(Problem.of("layout", exc, "newer" not in exc.detail))
         for f in _temp_files(self.root, recurse=False):
             out.append(_leftover_file(f))
         for d in self._entries():

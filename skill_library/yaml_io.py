@@ -113,10 +113,13 @@ def load_yaml(path: str | os.PathLike, max_bytes: int = MAX_YAML_BYTES) -> Any:
     malformed files raise LibraryError."""
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > max_bytes:
-            raise LibraryError(path, "(file)", f"is {size} bytes; allowed: at most {max_bytes}")
-        data = path.read_bytes()
+        if path.is_dir():
+            raise IsADirectoryError(21, "Is a directory")
+        with open(path, "rb") as f:  # read at most max_bytes + 1: /dev/zero is no hang
+            data = f.read(max_bytes + 1)
+        if len(data) > max_bytes:
+            raise LibraryError(path, "(file)", f"is over {max_bytes} bytes; allowed: at most "
+                               f"{max_bytes}")
     except FileNotFoundError as exc:
         raise LibraryError(path, "(file)", "does not exist") from exc
     except OSError as exc:

@@ -124,7 +124,7 @@ def test_bad_recording_arrays_break_one_skill(lib, skills, capsys, case):
                 "time_reversed": "field 'time' goes back",
                 "quaternion_zero": "field 'quaternion' holds a quaternion of norm 0",
                 "empty_file": "not a readable recording",
-                "directory": "not a readable recording"}[case]
+                "directory": "is not a regular file"}[case]
     if case == "extra_member":
         _write_npz(path, _header(rec), rec, junk=np.zeros(3))
     elif case == "pickled_header":
@@ -263,7 +263,7 @@ def test_add_refuses_an_invalid_skill_and_writes_nothing(lib, skills):
     ("truncated", "field format: is 'clasp-lib'"),
     ("garbage", "field (file): is not UTF-8 text"),
     ("missing", "library.yaml: field (file): is missing"),
-    ("directory", "library.yaml: field (file): cannot be read"),
+    ("directory", "library.yaml: field (file): is not a regular file"),
     ("skills_file", "skills: field (directory): is a file, not a directory"),
     ("skills_link", "skills: field (directory): is a symbolic link"),
 ])

@@ -65,16 +65,24 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
     return 1 if errors else 0
 
 
+MAX_FILE = 64 * 2**20
+"""Bytes a command file may hold."""
+
+
 def read_command_lines(path: str | Path) -> list[str]:
-    """The lines of a command file (UTF-8; a byte-order mark is skipped).
+    """The lines of a command file (UTF-8, at most :data:`MAX_FILE` bytes; a byte-order mark
+    is skipped).
 
     Raises
     ------
     ValueError
-        Naming the file, the line and the column of the first byte that is not UTF-8 (nothing
-        of the file is run then).
+        Naming the file, the line and the column of the first byte that is not UTF-8, or the
+        size (nothing of the file is run then).
     """
-    data = Path(path).read_bytes()
+    with open(path, "rb") as f:  # bounded: a device or an endless pipe is no hang
+        data = f.read(MAX_FILE + 1)
+    if len(data) > MAX_FILE:
+        raise ValueError(f"{path}: over {MAX_FILE} bytes; a command file holds at most that")
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
     try:

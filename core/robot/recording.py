@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import stat
 import time as _time
 import zipfile
 from dataclasses import dataclass, field
@@ -148,7 +149,7 @@ class Recording:
 _ARRAYS = {"time": (), "position": (3,), "quaternion": (4,), "gripper": ()}
 
 RECORDING_BOUNDS: dict = {
-    "file_bytes": 64 * 2**20,
+    "file_bytes": 16 * 2**20,
     "header_bytes": 2**20,
     "samples": Bound(2, 72_000, integer=True),
     "span": Bound(0.0, 3600.0, lo_open=True, unit="s"),
@@ -271,8 +272,10 @@ def _check_recording(arrays: dict[str, np.ndarray], header: dict) -> None:
 _MEMBERS = ("header", *_ARRAYS)
 
 
-def _member_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> tuple[tuple, np.dtype, int]:
-    """(shape, dtype, offset of the data) from a member's ``.npy`` header (a few bytes)."""
+def _member_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo
+                   ) -> tuple[tuple, np.dtype, int, bool]:
+    """(shape, dtype, offset of the data, Fortran order) from a member's ``.npy`` header (a few
+    bytes)."""
     with zf.open(info) as f:
         version = np.lib.format.read_magic(f)
         if version == (1, 0):
@@ -282,19 +285,22 @@ def _member_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> tuple[tuple, n
         else:
             raise ValueError(f"unsupported .npy version {version}")
         offset = f.tell()
-    if fortran or dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None \
+    if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None \
             or dtype.kind not in "fiu" or dtype.itemsize > 8:
-        raise ValueError(f"dtype {dtype} (fortran order {fortran}) is not a plain numeric array")
-    return tuple(int(n) for n in shape), dtype, offset
+        raise ValueError(f"dtype {dtype} is not a plain numeric array")
+    return tuple(int(n) for n in shape), dtype, offset, bool(fortran)
 
 
 def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
     """The arrays and the header of a recording file, sizes checked before anything is read."""
     limit = RECORDING_BOUNDS["file_bytes"]
     try:
-        size = path.stat().st_size
+        st = path.stat()
     except OSError as exc:
         raise RecordingError(f"{path}: not a readable recording ({exc})") from exc
+    size = st.st_size
+    if not stat.S_ISREG(st.st_mode):
+        raise RecordingError(f"{path}: field '(file)' is not a regular file")
     if size > limit:
         raise RecordingError(f"{path}: field '(file)' is {size} bytes; allowed: at most {limit}")
     try:
@@ -312,7 +318,7 @@ def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
                                      f"(members: {', '.join(_MEMBERS)})")
             metas = {}
             for key in _MEMBERS:
-                shape, dtype, offset = _member_header(zf, infos[f"{key}.npy"])
+                shape, dtype, offset, fortran = _member_header(zf, infos[f"{key}.npy"])
                 n = int(np.prod(shape, dtype=np.int64)) if shape else 1
                 if key == "header":
                     cap = RECORDING_BOUNDS["header_bytes"]
@@ -333,15 +339,16 @@ def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
                     raise RecordingError(
                         f"{path}: field {key!r}: the zip says {infos[f'{key}.npy'].file_size} "
                         f"bytes, its array header {expected}")
-                metas[key] = (shape, dtype, offset, n)
+                metas[key] = (shape, dtype, offset, n, fortran)
             arrays = {}
-            for key, (shape, dtype, offset, n) in metas.items():
+            for key, (shape, dtype, offset, n, fortran) in metas.items():
                 with zf.open(infos[f"{key}.npy"]) as f:
                     f.read(offset)
                     data = f.read(n * dtype.itemsize)
                 if len(data) != n * dtype.itemsize:
                     raise RecordingError(f"{path}: field {key!r} is truncated")
-                arrays[key] = np.frombuffer(data, dtype=dtype).reshape(shape)
+                arrays[key] = np.frombuffer(data, dtype=dtype).reshape(
+                    shape, order="F" if fortran else "C")
     except RecordingError:
         raise
     except Exception as exc:  # zip, npy or I/O corruption of any kind
