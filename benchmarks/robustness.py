@@ -459,6 +459,8 @@ def fuzz_cases(sources: dict[str, Path], n: int, work: Path, seed: int) -> list[
         path.write_bytes(data)
         out.append({"id": i, "source": src, "kind": kind, "file": str(path),
                     "name": doc["name"], "size": len(data)})
+    out.append({"id": n, "source": "small", "kind": "dev_zero", "file": "/dev/zero",
+                "name": "small_place", "size": -1})
     return out
 
 
@@ -802,6 +804,14 @@ def library_corruptions(bomb: Path) -> dict:
         with open(demo(root), "wb") as f:
             np.savez(f, header=np.array([{"version": 1}], dtype=object), **a)
 
+    def fortran(root):
+        """A valid recording whose arrays are stored in Fortran order (loads)."""
+        a = arrays(root)
+        with np.load(demo(root, 0)) as z:
+            head = z["header"]
+        with open(demo(root), "wb") as f:
+            np.savez(f, header=head, **{k: np.asfortranarray(v) for k, v in a.items()})
+
     def extra_member(root):
         a = arrays(root)
         with open(demo(root), "wb") as f:
@@ -859,6 +869,11 @@ def library_corruptions(bomb: Path) -> dict:
         "skill_dir_is_file": lambda r: (shutil.rmtree(r / "skills" / "pick_and_place"),
                                         (r / "skills" / "pick_and_place").write_text("x")),
         "odd_dir_name": lambda r: (r / "skills" / "Bad Name").mkdir(),
+        "demo_fifo": lambda r: (demo(r).unlink(), os.mkfifo(demo(r))),
+        "skill_yaml_fifo": lambda r: (yaml_of(r).unlink(), os.mkfifo(yaml_of(r))),
+        "library_yaml_fifo": lambda r: ((r / "library.yaml").unlink(),
+                                        os.mkfifo(r / "library.yaml")),
+        "demo_fortran_order": fortran,
     }
 
 
@@ -1069,13 +1084,17 @@ def probe_commands(work: Path) -> dict:
         "scene_50mb": f"/scene {big}\n".encode(),
         "command_50mb": f"put the {big} on the plate\n".encode(),
         "nul_bytes": b"/skills\x00\x00\n",
+        "dev_zero": None,
     }
     counts = {"cases": len(files), "tracebacks": 0, "hangs": 0, "index_errors": 0,
               "bidi_shown": 0, "longest_line": 0, "decode_error_without_line": 0}
     details = {}
     for name, data in files.items():
         path = work / f"{name}.clasp"
-        path.write_bytes(data)
+        if data is None:
+            path = Path("/dev/zero")
+        else:
+            path.write_bytes(data)
         r = _clasp(["run", str(path), "--library", str(lib)], 120)
         text = r["out"] + r["err"]
         lines = text.splitlines() or [""]

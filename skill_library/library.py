@@ -115,12 +115,12 @@ def load_skill_dir(directory: str | os.PathLike, expected_name: str | None = Non
                            f"{str(exc)[:300]})") from exc
 
 
-def _refuse_link(base: Path, path: Path, action: str) -> None:
-    """LibraryError if ``base`` or any component of ``path`` below it is a symbolic link."""
-    p = base
+def _refuse_link(base: Path, path: Path, action: str, include_base: bool = True) -> None:
+    """LibraryError if any component of ``path`` below ``base`` (and ``base`` itself, with
+    ``include_base``) is a symbolic link."""
     parts = Path(path).relative_to(base).parts
-    for part in ("", *parts):
-        p = p / part if part else p
+    below = (base.joinpath(*parts[: i + 1]) for i in range(len(parts)))
+    for p in (base, *below) if include_base else below:
         if p.is_symlink():
             try:
                 target = os.readlink(p)
@@ -184,12 +184,15 @@ class SkillLibrary:
     root : path
         The library directory. Created (empty) if missing; an existing non-empty directory must
         hold a valid ``library.yaml``.
+    strict : bool
+        False opens a library whose layout is broken (for :meth:`problems` and :meth:`repair`):
+        the problems are reported instead of raised, and nothing else reads or writes it.
 
     Raises
     ------
     LibraryError
         If ``root`` is a file, a non-empty directory that is not a library, or its
-        ``library.yaml`` is invalid.
+        ``library.yaml`` or layout is broken (the message names the repair command).
     """
 
     def __init__(self, root: str | os.PathLike, *, strict: bool = True) -> None:
@@ -322,8 +325,8 @@ class SkillLibrary:
         """Refuse to write through a broken layout or a symbolic link below the root."""
         if self._layout:
             raise self._layout_error()
-        for p in paths:
-            _refuse_link(self.root, p, "writes")
+        for p in paths:  # the root itself may be a link (a library kept elsewhere)
+            _refuse_link(self.root, p, "writes", include_base=False)
 
     # ------------------------------------------------------------------ reading
     def _entries(self) -> list[Path]:

@@ -436,3 +436,11 @@ def test_recording_validate_names_the_field(skills):
     bad = Recording(rec.time, rec.position, rec.quaternion, rec.gripper, rate=0.0)
     with pytest.raises(FieldError, match=r"rate: is 0\.0; allowed: a number >= 1 and <= 1000"):
         bad.validate()
+
+
+def test_a_library_root_that_is_a_link_works(lib, tmp_path, skills):
+    link = tmp_path / "lib_link"
+    link.symlink_to(lib.root, target_is_directory=True)
+    via = SkillLibrary(link)
+    via.add(make_skill("third", model=skills[0].model))
+    assert via.names() == ["pick_and_place", "put_apple", "third"] and via.problems() == []
