@@ -432,6 +432,8 @@ class SkillLibrary:
                     check_format(load_yaml(meta, max_bytes=2**16), LIBRARY_FORMAT, meta)
                 except LibraryError as exc:
                     out.append(Problem.of("layout", exc, "newer" not in exc.detail))
+            if not self.skills_dir.exists() and not self.skills_dir.is_symlink():
+                out.append(Problem("layout", self.skills_dir, "(directory)", "is missing", True))
         for f in _temp_files(self.root, recurse=False):
             out.append(_leftover_file(f))
         for d in self._entries():
