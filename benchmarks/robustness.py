@@ -896,9 +896,10 @@ def probe_library(work: Path) -> dict:
         "  - {label: cracker_box, position: [0.55, 0.2, 0.1], quaternion: [0, 0, 0, 1], "
         "size: [0.16, 0.06, 0.21]}\n")
     script = work / "probe.clasp"
-    script.write_text("/skills\ndon't pour the potted meat can into the cracker box\n")
+    script.write_text("/skills\ndon't pour the potted meat can into the cracker box\n"
+                      "insert the apple into the plate\nno\n")
     counts = {"cases": 0, "tracebacks": 0, "hangs": 0, "library_down": 0, "broken_not_listed": 0,
-              "no_repair_hint": 0}
+              "no_repair_hint": 0, "run_error_events": 0}
     details = {}
     for name, damage in library_corruptions(bomb).items():
         root = work / "lib"
@@ -931,6 +932,7 @@ def probe_library(work: Path) -> dict:
         counts["library_down"] += down
         counts["broken_not_listed"] += not_listed
         counts["no_repair_hint"] += hint
+        counts["run_error_events"] += 0 if layout else runs["run"]["out"].count("[error]")
         details[name] = {"tracebacks": tb, "hangs": hang, "down": down,
                          "seconds": {k: r.get("seconds") for k, r in runs.items()},
                          "list": (runs["list"]["out"] + runs["list"]["err"])[-400:],

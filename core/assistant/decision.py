@@ -216,7 +216,7 @@ def decide(command: str, observation: Observation, library: SkillLibrary,
                         + ", ".join(f"{r} = `{lb}`" for r, lb in m.bindings.items()) + ".",
                         skill=m.skill, bindings=dict(m.bindings), reason=m.reason)
     missing = m.missing or "this task"
-    info = {name: {"frames": library.load(name).frame_names} for name in library.names()}
+    info = {s.name: {"frames": s.frame_names} for s in library.skills()}  # broken ones skipped
     proposal = reasoner.propose_composition(command, observation, schemas, info)
     composition = None
     if proposal is not None:
