@@ -340,7 +340,7 @@ class SkillLibrary:
         """Names of the skills present (a directory with a ``skill.yaml``), sorted; broken ones
         included (see :meth:`broken`)."""
         return [d.name for d in self._entries()
-                if NAME_PATTERN.fullmatch(d.name) and (d / SKILL_FILE).is_file()]
+                if NAME_PATTERN.fullmatch(d.name) and _present(d / SKILL_FILE)]
 
     def __contains__(self, name: object) -> bool:
         return (isinstance(name, str) and NAME_PATTERN.fullmatch(name) is not None
@@ -363,7 +363,7 @@ class SkillLibrary:
 
     def _load(self, name: str) -> Skill:
         directory = self.path(name)
-        if not (directory / SKILL_FILE).is_file():
+        if not _present(directory / SKILL_FILE):
             raise LibraryError(directory / SKILL_FILE, "(file)", f"no skill named {name!r}")
         sig = _signature(directory)
         hit = self._cache.get(name)
@@ -406,7 +406,7 @@ class SkillLibrary:
         out = {}
         for d in self._entries():
             if NAME_PATTERN.fullmatch(d.name) and d.is_dir() and not d.is_symlink() \
-                    and not (d / SKILL_FILE).exists():
+                    and not _present(d / SKILL_FILE):
                 demos = sorted(p for p in (d / "demos").glob("*.npz") if not p.name.startswith("."))
                 if demos:
                     out[d.name] = demos
@@ -449,7 +449,7 @@ class SkillLibrary:
             what = ("is a symbolic link" if d.is_symlink() else "is a file, not a skill "
                     "directory" if not d.is_dir() else "directory name is not snake_case")
             return [Problem("stray", d, "name", f"{what}; it is not a skill", True)]
-        if not (d / SKILL_FILE).exists():
+        if not _present(d / SKILL_FILE):
             if n_demos:
                 return [Problem("pending", d / SKILL_FILE, "(file)", f"is missing; {n_demos} raw "
                                 "recordings wait in demos/ (learning did not finish)")]
@@ -574,7 +574,7 @@ class SkillLibrary:
         """:meth:`add`; ``validate=False`` for a skill just read from a validated file."""
         target = self.path(skill.name)
         self._writable(target / "demos", self.trash_dir)
-        if (target / SKILL_FILE).exists() and not overwrite:
+        if _present(target / SKILL_FILE) and not overwrite:
             raise LibraryError(target / SKILL_FILE, "name",
                                f"a skill named {skill.name!r} exists (overwrite to replace it)")
         if validate:
@@ -721,6 +721,14 @@ def _signature(directory: Path) -> tuple:
             continue
         sig.append((f.name, st.st_mode, st.st_mtime_ns, st.st_size, st.st_ino))
     return tuple(sig)
+
+
+def _present(path: Path) -> bool:
+    """Whether something (a file, or anything else: it is then a broken skill) is there."""
+    try:
+        return path.exists() or path.is_symlink()
+    except OSError:
+        return False
 
 
 def _temp_files(directory: Path, recurse: bool = True) -> list[Path]:
