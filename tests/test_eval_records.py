@@ -49,16 +49,30 @@ def test_paper_figures_match_the_paper():
 def test_a_refused_composition_counts_against_the_paper_the_way_a_user_meets_it():
     from core.evaluation.report import _markdown
 
-    row = {"successes": 16, "trials": 16, "rate": 100.0, "failures": {}, "compatible": 14,
-           "successes_when_compatible": 14,
-           "compatibility": {f"p{k}": {"compatible": k >= 2} for k in range(16)}}
+    recs = [{"group": f"p{k}", "success": True, "config": {"compatible": k >= 2}}
+            for k in range(16)]
+    row = {"successes": 16, "trials": 16, "rate": 100.0, "ci95": [80.6, 100.0], "failures": {},
+           "compatible": 14, "eq1_literal_compatible": 3, "successes_when_compatible": 14,
+           "compatibility": {}, "records": recs}
     meta = {"date": "d", "commit": "c", "platform": "p", "cpu_count": 2, "processor": "x",
-            "python": "3.11", "pour_pair": {"source": "s", "target": "t"}, "seed": 0,
-            "demonstrations": 4, "partial": ""}
+            "python": "3.11", "pour_pair": {"source": "s", "target": "t"}, "seeds": [0, 1, 2],
+            "split": "test", "demonstrations": 4, "demo_style": "scripted", "partial": ""}
     text = _markdown({"composition": row}, meta, {}, "paper")
-    assert "refused: p0, p1" in text
+    assert "refused p0, p1" in text
+    assert "the literal Eq. 1 for 3/16" in text
+    assert "95% CI 81-100" in text
     below = text.split("## Where CLASP is below the paper")[1]
     assert "87.5% (14/16) vs the paper's 100.0% (16/16)" in below
     assert "Nowhere" not in below
-    row.update(compatible=16, compatibility={"p0": {"compatible": True}})
+    for r in recs:
+        r["config"]["compatible"] = True
+    row.update(compatible=16, successes_when_compatible=16)
     assert "Nowhere" in _markdown({"composition": row}, meta, {}, "paper")
+
+
+def test_unreachable_trials_are_not_counted_but_reported():
+    recs = [_rec("a", True), _rec("a", False), {**_rec("a", False, "unreachable: IK"),
+                                                "unreachable": True}]
+    s = summarize(recs)["a"]
+    assert (s["successes"], s["trials"], s["unreachable"]) == (1, 2, 1)
+    assert s["ci95"] == [9.5, 90.5]

@@ -1,7 +1,9 @@
-"""The evaluation suites on real trials (short CI versions: a few trials, fixed seeds).
+"""A smoke run of every evaluation suite on real trials (in the default run: a broken suite or a
+broken seed skill fails CI).
 
-Every trial here trains real skills from scripted demonstrations, builds its own PyBullet world
-and is judged by the physics checks; the long suites (pour, insertion, gap) are marked slow.
+Every trial here trains real skills from scripted demonstrations (two per skill, to keep it
+short), builds its own PyBullet world, perceives it with vision and is judged by the physics
+checks. The user's path runs the shipped seed library exactly as a new user meets it.
 """
 
 import json
@@ -10,121 +12,132 @@ import pytest
 
 from core.evaluation.cli import eval_main
 from core.evaluation.records import summarize
-from core.evaluation.report import results_json, write_report
-from core.evaluation.suites import OBJECT_SET, Context, run_suite
+from core.evaluation.report import pool, results_json, write_report
+from core.evaluation.suites import ABLATION, OBJECT_SET, SUITES, Context, run_suite
 
-FIELDS = {"suite", "group", "index", "seed", "config", "decision", "success", "reason"}
+FIELDS = {"suite", "group", "index", "seed", "base_seed", "split", "config", "decision",
+          "success", "reason"}
+SIZES = {"object": 1, "pose": 1, "composition": 1, "gap": 2, "insert": 1, "user": 0}
+META = {"split": "dev", "seeds": [0], "demonstrations": 2, "demo_style": "scripted",
+        "pour_pair": {"source": "cracker_box", "target": "master_chef_can"}}
 
 
 @pytest.fixture(scope="module")
 def ctx(tmp_path_factory):
-    return Context(work=tmp_path_factory.mktemp("eval_work"), seed=0, demos=4)
+    return Context(work=tmp_path_factory.mktemp("eval_work"), split="dev", seed=0, demos=2)
 
 
 @pytest.fixture(scope="module")
-def short(ctx):
-    """Object (2 trials: apple and potted meat can, each trained on itself) and composition
-    (1 pair: apple grasp + plate place), run in 2 worker processes."""
-    return run_suite(["object", "composition"], ctx, {"object": 2, "composition": 1}, workers=2)
+def smoke(ctx):
+    res = run_suite(list(SUITES), ctx, SIZES, workers=2)
+    res["seed"] = ctx.seed
+    return res
 
 
-def test_records_carry_seed_configuration_decision_and_physics_outcome(short):
-    recs = short["records"]["object"] + short["records"]["composition"]
-    assert len(recs) == 3
-    for r in recs:
-        assert set(r) >= FIELDS
-        assert isinstance(r["success"], bool)
-        assert isinstance(r["seed"], int)
-    obj = {r["group"]: r for r in short["records"]["object"]}
-    assert set(obj) == {"apple->apple", "potted_meat_can->potted_meat_can"}
-    # the pick check's own numbers are in the reason: two fingers on a lifted object
-    for r in obj.values():
-        if r["success"]:
-            assert "touching 2 finger(s)" in r["reason"]
-        assert r["config"]["tested_on"] in r["config"]  # the object's pose is recorded
-    comp = short["records"]["composition"][0]
-    assert comp["decision"] == "compose" and comp["config"]["compatible"] is True
+def test_every_suite_produces_physics_judged_records(smoke):
+    recs = smoke["records"]
+    assert set(recs) == set(SUITES)
+    for suite in ("object", "pose", "composition", "insert", "user"):
+        assert recs[suite], suite
+        for r in recs[suite]:
+            assert set(r) >= FIELDS, (suite, set(FIELDS) - set(r))
+            assert isinstance(r["success"], bool)
+            assert r["split"] == "dev" and r["base_seed"] == 0
+    # vision by default, the truth rows labelled as the ablation
+    obj = recs["object"]
+    assert [r["perception"] for r in obj] == ["vision", ABLATION]
+    assert obj[0]["config"]["layout"]["apple"]["nearest_demo_mm"] is not None
+    assert {r["group"] for r in recs["pose"]} == {"vision_1cam", "manual", "vision_2cam"}
+    comp = recs["composition"][0]
     assert comp["bindings"] == {"object": "apple", "target": "plate"}
+    assert comp["config"]["eq1_literal"]["compatible"] in (True, False)
+    assert "compatible" in comp["config"]
+    assert {r["group"] for r in recs["insert"]} >= {"fig1_flow", "symmetric", "as_perceived"}
 
 
-def test_success_rates_come_from_the_physics_outcomes(short):
-    recs = short["records"]["object"]
-    row = short["summary"]["object"]
-    assert row["trials"] == 2
-    assert row["successes"] == sum(r["success"] is True for r in recs)
-    assert row["successes"] >= 1  # picking the demonstrated object works
-    # a trial whose check failed counts as a failure, whatever else the record says
+def test_the_first_configuration_is_novel_and_far_from_the_demonstrations(smoke):
+    for suite in ("pose", "composition", "insert"):
+        trial = next(r for r in smoke["records"][suite] if r["group"] != "fig1_flow")
+        assert trial["config"]["novel"] is True
+        for label, pose in trial["config"]["layout"].items():
+            if pose["nearest_demo_mm"] is not None:
+                assert pose["nearest_demo_mm"] >= 100.0, (suite, label)
+
+
+def test_the_users_path_with_the_shipped_seeds_succeeds(smoke):
+    """The nominal layouts the app opens: each seed skill, typed as a user types it, in each
+    scene that has its objects, perceived with vision; and the Fig. 1 flow."""
+    cells = smoke["summary"]["user"]["cells"]
+    assert set(cells) == {"pick_and_place@tabletop", "pick_and_place@pick_place",
+                          "pick_and_pour@tabletop", "pick_and_pour@pick_pour",
+                          "fig1@ring_station"}
+    failed = {g: r.get("reason") for g, c in cells.items() if c["successes"] != c["trials"]
+              for r in smoke["records"]["user"] if r["group"] == g}
+    assert not failed, failed
+
+
+def test_success_rates_come_from_the_physics_outcomes(smoke):
+    recs = smoke["records"]["object"]
+    row = smoke["summary"]["object"]
+    main = [r for r in recs if r["perception"] != ABLATION]
+    assert row["trials"] == 1 and row["successes"] == sum(r["success"] is True for r in main)
     flipped = [dict(r, success=False, decision="match") for r in recs]
     assert summarize(flipped, key="suite")["object"]["successes"] == 0
     matrix = row["matrix_rate"]
     assert len(matrix) == len(OBJECT_SET) and all(len(m) == 5 for m in matrix)
     assert matrix[0][1] is None  # apple -> potted meat can was not run
-    assert matrix[0][0] in (0.0, 100.0)
+    gap = smoke["summary"]["gap"]
+    assert gap["trials"] == 1 and gap["served_requests"] == 1
 
 
-def test_report_files_and_shape(short, ctx, tmp_path):
-    doc = write_report(short, "short", tmp_path, ctx, partial="CI subset")
-    saved = json.loads((tmp_path / "short.json").read_text())
-    assert set(saved) == {"object", "composition"} == set(doc)
-    for key in saved:
-        assert {"successes", "trials", "records"} <= set(saved[key])
-    assert saved["composition"]["compatibility"]
-    md = (tmp_path / "short.md").read_text()
+def test_report_files_and_shape(smoke, tmp_path):
+    doc = write_report(pool([smoke], list(SUITES)), "smoke", tmp_path, META, partial="CI")
+    saved = json.loads((tmp_path / "smoke.json").read_text())
+    assert saved["split"] == "dev" and saved["seeds"] == [0]
+    assert {"object", "pose_vision", "pose_manual", "composition", "gap", "insert",
+            "user"} <= set(saved) == set(doc)
+    for key in ("object", "pose_vision", "composition", "insert", "user"):
+        assert {"successes", "trials", "ci95", "records"} <= set(saved[key]), key
+        lo, hi = saved[key]["ci95"]
+        assert 0.0 <= lo <= saved[key]["rate"] <= hi <= 100.0
+    for r in saved["pose_vision"]["records"]:
+        assert "nearest_demo_mm" in r and "nearest_demo_deg" in r
+    assert saved["thresholds"]["max_tilt_deg"] == 10.0
+    md = (tmp_path / "smoke.md").read_text()
     assert "Partial results" in md and "| Experiment | Paper | CLASP" in md
-    assert "90.9% (40/44)" in md and "100.0% (16/16)" in md
-    assert "commit:" in md and "machine:" in md
-    png = tmp_path / "figures" / "short_object_heatmap.png"
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    meta = json.loads((tmp_path / "short.meta.json").read_text())
-    assert meta["training"]["pick_apple"]["frames"] == ["object"]
+    assert "90.9% (40/44)" in md and "literal Eq. 1" in md and "max_tilt_deg" in md
+    for png in ("smoke_object_heatmap.png", "smoke_generalisation.png"):
+        assert (tmp_path / "figures" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    meta = json.loads((tmp_path / "smoke.meta.json").read_text())
+    assert meta["training"]["0"]["pick_apple"]["frames"] == ["object"]
 
 
-def test_cli_reuses_trained_skills_and_prints_json(short, ctx, tmp_path, capsys):
-    code = eval_main(["object", "--trials", "1", "--workers", "1", "--out", str(tmp_path),
-                      "--work", str(ctx.work.parent / "cli")])
-    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert code == 0
-    assert out["summary"]["object"]["trials"] == 1
+def test_cli_reuses_trained_skills_and_prints_json(smoke, ctx, tmp_path, capsys):
+    work = ctx.work.parent / "cli"
+    args = ["object", "--trials", "1", "--workers", "1", "--out", str(tmp_path), "--work",
+            str(work), "--demos", "2", "--no-ablation"]
+    assert eval_main(args) == 0
+    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert first["summary"]["object"]["trials"] == 1
+    assert eval_main(args) == 0  # the second run takes the cached skill
+    meta = json.loads((tmp_path / "object.meta.json").read_text())
+    assert meta["training"]["0"]["pick_apple"]["cached"] is True
     assert (tmp_path / "object.json").exists() and (tmp_path / "object.md").exists()
 
 
-@pytest.mark.slow
-def test_gap_insert_and_pose_suites_run_end_to_end(ctx, tmp_path):
-    res = run_suite(["gap", "insert", "pose"], ctx, {"gap": 4, "insert": 1, "pose": 1},
-                    workers=2)
-    gap = res["summary"]["gap"]
-    assert gap["trials"] == 2 and gap["served_requests"] == 2
-    assert gap["successes"] == sum(r["decision"] == "request_demo"
-                                   for r in res["records"]["gap"] if r["needs_demo"])
-    steps = [f["step"] for f in res["extra"]["insert"]["flow"]]
-    assert steps[0] == "decision" and "demo_request" in steps
-    ins = res["records"]["insert"]
-    assert {r["group"] for r in ins} == {"symmetric", "as_perceived", "fig1_flow"}
-    assert all(r["config"]["station_yaw_deg"] == 0.0 for r in ins if r["group"] != "fig1_flow")
-    chat = next(r for r in ins if r["group"] == "fig1_flow")
-    assert chat["kinds"].index("demo_request") < chat["kinds"].index("skill_added")
-    assert ("outcome" in chat["kinds"]) or not chat["success"]
-    assert res["summary"]["insert"]["fig1_flow"]["success"] == chat["success"]
-    assert len(res["records"]["pose"]) == 3
-    doc = results_json(res)
-    assert {"gap", "insert", "pose_vision", "pose_manual"} <= set(doc)
-    assert doc["pose_vision"]["two_cameras"]["trials"] == 1
-    assert doc["insert"]["without_symmetry"]["trials"] == 1
+def test_the_training_cache_key_follows_the_demonstrations_and_the_code(ctx):
+    a = ctx.job("k", "pick", {"pick": "apple"}, 3)
+    assert a == ctx.job("k", "pick", {"pick": "apple"}, 3)
+    assert a["library"] != ctx.job("k", "pick", {"pick": "apple"}, 4)["library"]  # other seed
+    test = Context(work=ctx.work, split="test", seed=0, demos=2)
+    assert a["library"] != test.job("k", "pick", {"pick": "apple"}, 3)["library"]
+    other_code = Context(work=ctx.work, split="dev", seed=0, demos=2, _hash="0" * 12)
+    assert a["library"] != other_code.job("k", "pick", {"pick": "apple"}, 3)["library"]
 
 
-def test_a_skill_that_cannot_be_demonstrated_makes_failed_trials(ctx):
-    from core.evaluation.suites import ObjectSuite
-    from core.evaluation.trials import train_skill
-
-    key = "pick_master_chef_can"  # 102 mm wide: the 80 mm gripper cannot take it
-    res = train_skill(ctx.job(key, "pick", {"pick": "master_chef_can"}, 3))
-    if res["name"] is not None:
-        pytest.skip("the demonstrator grasped the master chef can")
-    assert res["error"]
-    ctx.trained[key] = res
-    suite = ObjectSuite()
-    why = ctx.failed(key)
-    rec = suite.unrun(suite.spec(ctx, 0, group="master_chef_can->apple", config={}), why)
-    assert rec["success"] is False and rec["reason"].startswith(f"training {key} failed")
-    assert summarize([rec])["master_chef_can->apple"]["successes"] == 0
-    del ctx.trained[key]
+def test_results_json_pools_base_seeds(smoke):
+    second = dict(smoke, seed=1)
+    pooled = pool([smoke, second], list(SUITES))
+    doc = results_json(pooled, {**META, "seeds": [0, 1]})
+    assert doc["object"]["trials"] == 2 * smoke["summary"]["object"]["trials"]
+    assert set(doc["object"]["per_seed"]) == {"0", "1"}

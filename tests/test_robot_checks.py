@@ -32,3 +32,43 @@ def test_poured_and_safe_at_rest():
         assert not res.ok and res.reason.startswith("0 of 10 particles (0%)")
         assert checks.safe(world).ok
         assert not checks.poured(world, "cracker_box", "potted_meat_can").ok  # no particles
+
+
+def test_placed_on_is_strict_about_footprint_support_tilt_and_settling():
+    """The plate is a disc; a box balanced on the station's shaft is not placed; a leaning box is
+    not placed; a placement must still hold after the settle."""
+    from core.objects import model_for
+
+    spec = SceneSpec("t", [ObjectPlacement("plate", [0.5, 0.15]),
+                           ObjectPlacement("measurement_station", [0.5, -0.15])])
+    plate_r = model_for("plate").size[0] / 2
+    with World() as world:
+        world.load_scene(spec)
+        c = world.client
+        # a potted meat can on the plate's corner region: inside the square, outside the disc
+        d = 0.85 * plate_r
+        world.bodies["potted_meat_can"] = spawn_object(
+            c, "potted_meat_can", [0.5 + d, 0.15 + d, 0.024 + 0.042], [0, 0, 0, 1])
+        world.step(300)
+        corner = checks.placed_on(world, "potted_meat_can", "plate")
+        assert not corner.ok and "outside its footprint" in corner.reason
+        # a cracker box standing on the shaft's tip (held there by nothing but balance)
+        top = 0.11 + 0.105
+        world.bodies["cracker_box"] = spawn_object(c, "cracker_box", [0.5, -0.15, top + 0.001],
+                                                   [0, 0, 0, 1])
+        world.step(5)
+        tip = checks.placed_on(world, "cracker_box", "measurement_station", settle=False)
+        assert not tip.ok and "thin feature" in tip.reason
+
+
+def test_an_upright_placement_holds_and_the_tilt_threshold_decides():
+    spec = SceneSpec("t", [ObjectPlacement("plate", [0.5, 0.15])])
+    with World() as world:
+        world.load_scene(spec)
+        world.bodies["potted_meat_can"] = spawn_object(
+            world.client, "potted_meat_can", [0.5, 0.16, 0.024 + 0.0415], [0, 0, 0, 1])
+        world.step(300)
+        ok = checks.placed_on(world, "potted_meat_can", "plate")
+        assert ok.ok, ok.reason
+        strict = checks.Thresholds(max_tilt_deg=-1.0)
+        assert not checks.placed_on(world, "potted_meat_can", "plate", strict, settle=False).ok

@@ -141,3 +141,23 @@ def test_one_kmp_may_govern_orientation_while_the_other_governs_position():
     assert rep.owner[-1] == "b"  # the position block names the owner
     std_a[late, 2], std_b[late, 2] = 0.002, 0.08        # ... but a also wins z: a conflict
     assert not compatibility(kmp_with_std(std_a), kmp_with_std(std_b)).compatible
+
+
+def test_literal_eq1_needs_every_dimension_and_every_sample():
+    from core.tpkmp.compatibility import eq1_literal
+
+    # a dominates the first half in every pose dimension, b the second: Eq. 1 holds as written
+    # except at the crossing, where neither is lower by tau (the literal rule allows no gap)
+    a, b = kmp_with_std(profile(0.002, 0.08)), kmp_with_std(profile(0.08, 0.002))
+    lit = eq1_literal(a, b)
+    assert lit.dominated["a"] == pytest.approx(0.5, abs=0.08)
+    assert lit.dominated["none"] > 0 and not lit.compatible  # the crossing is undominated
+    assert compatibility(a, b).compatible  # CLASP's rule calls the crossing a hand-over
+    # a ties in one dimension (the height both frames know): CLASP's rule lets a dominate the
+    # block, the literal rule does not
+    std_a = profile(0.002, 0.08)
+    std_b = profile(0.08, 0.002)
+    std_a[:, 2] = std_b[:, 2] = 0.002
+    lit = eq1_literal(kmp_with_std(std_a), kmp_with_std(std_b))
+    assert lit.dominated["a"] == 0.0 and lit.dominated["b"] == 0.0 and not lit.compatible
+    assert lit.to_dict()["reason"].startswith("100% of the phase")

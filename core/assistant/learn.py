@@ -42,10 +42,16 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
+LEARN_HYPER = {"extrapolation": True}
+"""What CLASP's learning sets beyond the TP-KMP defaults (:data:`core.tpkmp.model.DEFAULTS`):
+extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`)."""
+
+
 def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = ANCHORED,
               **hyper) -> TPKMP:
     """Train the TP-KMP of ``schema``'s frames (roles bound to its default objects), the frames
-    built in ``convention`` (see :mod:`core.assistant.frames`)."""
+    built in ``convention`` (see :mod:`core.assistant.frames`); ``hyper`` overrides
+    :data:`LEARN_HYPER` and the TP-KMP defaults."""
     roles = {role: schema.parameters[role].object for role in schema.object_order}
     placed = placements(schema)
     demos = []
@@ -56,7 +62,7 @@ def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str 
         except KeyError as exc:
             raise LearningError(f"demonstration {i + 1}: {exc.args[0]}") from exc
         demos.append(Demonstration(rec.time, rec.position, rec.quaternion, rec.gripper, frames))
-    return TPKMP.fit(demos, frames=list(schema.object_order), **hyper)
+    return TPKMP.fit(demos, frames=list(schema.object_order), **{**LEARN_HYPER, **hyper})
 
 
 def learn_skill(

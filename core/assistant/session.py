@@ -13,7 +13,6 @@ import numpy as np
 
 from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
-from core.assistant.frames import skill_frames
 from core.assistant.learn import learn_skill
 from core.perception.types import Observation
 from core.vlm.reasoner import Reasoner, make_reasoner
@@ -52,13 +51,15 @@ class Assistant:
         Backend name or instance.
     emit : callable(Event) or None
         Receives every event as it happens (the TUI posts them as messages).
+    demo_seed : int or None
+        Seeds the scripted demonstrations (default: the scene seed, or 0).
     """
 
     def __init__(self, library: SkillLibrary | str | Path | None = None, scene: str = "tabletop",
                  seed: int | None = None, perception: str = "truth",
                  reasoner: str | Reasoner | None = "embedded",
                  emit: Callable[[Event], None] | None = None, cameras: int = 1,
-                 scene_file: str | None = None) -> None:
+                 scene_file: str | None = None, demo_seed: int | None = None) -> None:
         self.library = library if isinstance(library, SkillLibrary) else \
             SkillLibrary.ensure(library)
         self.reasoner: Reasoner = make_reasoner(reasoner or "embedded") \
@@ -77,7 +78,8 @@ class Assistant:
         self.last_outcome: dict | None = None
         self.events: list[Event] = []
         self._sink = emit
-        self._rng = np.random.default_rng(0 if seed is None else seed)
+        self._rng = np.random.default_rng(
+            demo_seed if demo_seed is not None else (0 if seed is None else seed))
 
     # ------------------------------------------------------------------ events
     def emit(self, kind: str, message: str, /, **data) -> Event:
@@ -244,10 +246,13 @@ class Assistant:
     # ------------------------------------------------------------------ execution
     def trajectory(self, skill: Skill, bindings: dict[str, str], observation: Observation,
                    samples_per_second: float = 50.0):
-        """The skill's trajectory for the bound objects' current poses."""
-        frames = skill_frames(skill, observation, bindings, symmetric=self.symmetric_frames)
-        T = max(100, int(skill.duration * samples_per_second))
-        return skill.model.predict(frames, np.linspace(0.0, 1.0, T))
+        """The skill's trajectory for the bound objects' current poses, from the arm's pose."""
+        from core.assistant.trajectory import skill_trajectory
+
+        start = self.world.arm.tcp_pose() if self.world is not None else None
+        return skill_trajectory(skill, observation, bindings, start,
+                                symmetric=self.symmetric_frames,
+                                samples_per_second=samples_per_second)
 
     def execute(self, skill: Skill, bindings: dict[str, str],
                 should_stop: Callable[[], bool] | None = None) -> dict:

@@ -21,6 +21,7 @@ def compose_skills(proposal, library) -> tuple[bool, dict, object, object]:
     """
     from core.assistant.decision import build_composed, composition_locals, sequence_warps
     from core.tpkmp import compatibility
+    from core.tpkmp.compatibility import eq1_literal
 
     skills = [library.load(p.skill) for p in proposal.parts]
     warps, duration = sequence_warps(skills, proposal)
@@ -30,7 +31,8 @@ def compose_skills(proposal, library) -> tuple[bool, dict, object, object]:
     ok = same or bool(report.compatible)
     info = {"parts": [{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts],
             "compatible": ok, "same_skill": same, "sequenced": any(w is not None for w in warps),
-            "report": report_dict(report)}
+            "report": report_dict(report),
+            "eq1_literal": eq1_literal(local[0], local[1]).to_dict()}
     return ok, info, build_composed(skills, proposal, warps, duration, "composed"), report
 
 

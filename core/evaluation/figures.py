@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import matplotlib
@@ -10,7 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["compatibility_plot", "fused_trajectory_plot", "object_heatmap", "pose_scatter"]
+__all__ = ["compatibility_plot", "fused_trajectory_plot", "generalisation_curve", "object_heatmap",
+           "pose_scatter"]
+
+DISTANCE_BINS = (0.0, 50.0, 100.0, 150.0, 200.0, 300.0, 1000.0)
+"""Bins (mm) of the distance to the nearest demonstration in the generalisation curves."""
 
 OWNER_COLOURS = {"a": "#4c72b0", "b": "#dd8452", "none": "#dddddd", "conflict": "#c44e52"}
 DIM_NAMES = ["x", "y", "z", "rx", "ry", "rz"]
@@ -42,13 +47,13 @@ def pose_scatter(groups: dict[str, list[dict]], obj: str, path: str | Path,
                  other: str | None = None) -> Path:
     """Success (o) / failure (x) markers at ``obj``'s table position, one panel per group.
 
-    ``groups`` maps a title to records whose ``config[obj]`` has ``x`` and ``y`` (m);
-    ``other`` (e.g. the pour target) is drawn as small grey dots.
+    ``groups`` maps a title to records whose ``config["layout"][obj]`` has ``x`` and ``y``
+    (m); ``other`` (e.g. the pour target) is drawn as small grey dots.
     """
     fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 4.2), squeeze=False)
     for ax, (title, recs) in zip(axes[0], groups.items(), strict=True):
         for r in recs:
-            c = r["config"]
+            c = r["config"].get("layout", {})
             if other and other in c:
                 ax.plot(c[other]["y"], c[other]["x"], ".", color="0.6", ms=4)
         ok = [r for r in recs if r.get("success") is True]
@@ -56,7 +61,8 @@ def pose_scatter(groups: dict[str, list[dict]], obj: str, path: str | Path,
         for rs, marker, colour, label in ((ok, "o", "#2ca02c", "success"),
                                           (bad, "x", "#d62728", "failure")):
             if rs:
-                ax.plot([r["config"][obj]["y"] for r in rs], [r["config"][obj]["x"] for r in rs],
+                ax.plot([r["config"]["layout"][obj]["y"] for r in rs],
+                        [r["config"]["layout"][obj]["x"] for r in rs],
                         marker, color=colour, ls="", ms=7, label=f"{label} ({len(rs)})")
         n_ok = len(ok)
         ax.set_title(f"{title}: {n_ok}/{len(recs)}")
@@ -68,6 +74,51 @@ def pose_scatter(groups: dict[str, list[dict]], obj: str, path: str | Path,
         ax.legend(fontsize=8, loc="best")
     fig.suptitle(f"Pose generalisation: {obj.replace('_', ' ')} positions "
                  + (f"(grey: {other.replace('_', ' ')})" if other else ""))
+    return _save(fig, path)
+
+
+def generalisation_curve(series: dict[str, list[tuple[float, bool]]], path: str | Path,
+                         bins=DISTANCE_BINS) -> Path:
+    """Success rate against the distance to the nearest demonstration.
+
+    ``series`` maps a label to ``(distance_mm, success)`` per trial; each series is binned by
+    ``bins`` (mm) and drawn with its Wilson 95 % interval per bin (the bin's trial count beside
+    its point).
+    """
+    from core.evaluation.splits import wilson
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    edges = np.asarray(bins, float)
+    for k, (label, pts) in enumerate(series.items()):
+        if not pts:
+            continue
+        d = np.array([p[0] for p in pts], float)
+        ok = np.array([p[1] for p in pts], bool)
+        xs, ys, lo, hi, ns = [], [], [], [], []
+        for a, b in itertools.pairwise(edges):
+            sel = (d >= a) & (d < b)
+            n = int(sel.sum())
+            if not n:
+                continue
+            s = int(ok[sel].sum())
+            w = wilson(s, n)
+            xs.append(float(np.median(d[sel])))
+            ys.append(100.0 * s / n)
+            lo.append(ys[-1] - w[0])
+            hi.append(w[1] - ys[-1])
+            ns.append(n)
+        off = (k - len(series) / 2) * 3.0
+        ax.errorbar(np.array(xs) + off, ys, yerr=[lo, hi], marker="o", capsize=3, label=label)
+        for x, y, n in zip(xs, ys, ns, strict=True):
+            ax.annotate(str(n), (x + off, y), textcoords="offset points", xytext=(4, 4),
+                        fontsize=7)
+    ax.axvline(100.0, color="0.5", ls=":", lw=1)
+    ax.set_xlabel("distance of the trial's task objects to the nearest demonstration (mm)")
+    ax.set_ylabel("success (%) with Wilson 95% interval")
+    ax.set_ylim(-5, 105)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Generalisation: success against distance to the demonstrations")
     return _save(fig, path)
 
 

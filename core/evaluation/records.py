@@ -31,24 +31,37 @@ def summarize(records: list[dict], key: str = "group") -> dict[str, dict]:
     """Successes and trials per value of ``key`` (one entry per group).
 
     A record counts as a success only if its ``success`` field is ``True`` (the physics check);
-    anything else (False, a missing field, a crashed trial) is a failure.
+    anything else (False, a missing field, a crashed trial) is a failure. A trial marked
+    ``unreachable`` (no posture of the arm reaches one of its objects, checked by IK before it
+    ran) is not counted; ``unreachable`` says how many there were.
+
+    Parameters
+    ----------
+    records : list of dict
+    key : str or callable
+        Record field to group by, or ``key(record) -> str``.
 
     Returns
     -------
     dict of str to dict
-        ``{group: {"successes", "trials", "rate", "failures": {reason head: count}}}``.
+        ``{group: {"successes", "trials", "rate", "ci95", "unreachable", "failures": {reason
+        head: count}}}``.
     """
+    from core.evaluation.splits import wilson
+
     out: dict[str, dict] = {}
     groups: dict[str, list[dict]] = defaultdict(list)
     for r in records:
-        groups[str(r.get(key))].append(r)
-    for g, rs in groups.items():
+        groups[str(key(r) if callable(key) else r.get(key))].append(r)
+    for g, every in groups.items():
+        rs = [r for r in every if not r.get("unreachable")]
         ok = sum(r.get("success") is True for r in rs)
         failures: dict[str, int] = defaultdict(int)
         for r in rs:
             if r.get("success") is not True:
                 failures[_reason_head(str(r.get("reason", "unknown")))] += 1
         out[g] = {"successes": ok, "trials": len(rs), "rate": round(rate(ok, len(rs)), 1),
+                  "ci95": list(wilson(ok, len(rs))), "unreachable": len(every) - len(rs),
                   "failures": dict(failures)}
     return out
 
@@ -65,8 +78,11 @@ def summarize_gap(records: list[dict]) -> dict:
     detected = sum(r["decision"] == "request_demo" for r in gaps)
     false_alarms = sum(r["decision"] == "request_demo" for r in served)
     correct_served = sum(r.get("success") is True for r in served)
+    from core.evaluation.splits import wilson
+
     return {"successes": detected, "trials": len(gaps), "rate": round(rate(detected, len(gaps)), 1),
-            "false_alarms": false_alarms, "served_requests": len(served),
+            "ci95": list(wilson(detected, len(gaps))), "false_alarms": false_alarms,
+            "served_requests": len(served),
             "served_correctly": correct_served}
 
 
@@ -80,6 +96,9 @@ def _reason_head(reason: str) -> str:
              ("velocity", "safety stop (joint velocity)"),
              ("tracking error", "safety stop (tracking error)"),
              ("not detected", "object not detected"),
+             ("unreachable", "unreachable for the arm (IK)"),
+             ("thin feature", "balanced on a thin feature"),
+             ("outside its footprint", "not placed on / in the target"),
              ("particles", "pour missed the target"),
              ("axis offset", "ring not seated on the shaft"),
              ("offset (", "not placed on / in the target"),

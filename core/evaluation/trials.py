@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import time
 import traceback
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["perceive", "placed", "run_trial", "train_skill"]
+__all__ = ["bind_detections", "perceive", "run_trial", "train_skill"]
 
 
 def perceive(world, mode: str, cameras: int = 1):
@@ -28,44 +29,39 @@ def perceive(world, mode: str, cameras: int = 1):
     return Perception(mode=mode, cameras=cameras).observe(world=world)
 
 
-def placed(world, obj: str, target: str):
-    """Released ``obj`` rests on or in ``target``.
+def bind_detections(world, observation, bindings: dict[str, str]) -> tuple[dict, list[str]]:
+    """Role -> perceived label for the trial's bound objects: the detection of the same kind
+    nearest to the object's true position (within 5 cm), as an operator pointing at the object
+    would disambiguate two of a kind. Returns the bindings and the labels not detected."""
+    from core.objects import base_label
 
-    Either :func:`core.robot.checks.placed_on` holds, or (open containers, the station's base)
-    the object's centre is inside the target's footprint, it touches the target and not the
-    table, and no part of the arm touches it.
-    """
-    from core.objects import model_for
-    from core.robot import checks
-    from core.robot.control import quat_to_rot
-
-    on = checks.placed_on(world, obj, target)
-    tm = model_for(target)
-    if on.ok:
-        return on
-    pos, _ = world.object_pose(obj)
-    tpos, tquat = world.object_pose(target)
-    local = quat_to_rot(tquat).T @ (pos - tpos)
-    if tm.shape == "open_cylinder":
-        inside = float(np.hypot(local[0], local[1])) <= tm.size[0] / 2
-    else:
-        inside = abs(local[0]) <= tm.size[0] / 2 and abs(local[1]) <= tm.size[1] / 2
-    touch = checks._touching(world, world.bodies[obj])
-    released = not any(k == "finger" or k.startswith("panda") for k in touch)
-    resting = target in touch and "table" not in touch
-    ok = bool(inside and released and resting)
-    return checks.CheckResult(ok, f"{obj} in {target}: offset ({local[0] * 1000:.0f}, "
-                                  f"{local[1] * 1000:.0f}) mm from its axis, touching "
-                                  f"{sorted(touch) or 'nothing'}")
+    out, lost = {}, []
+    taken: set[str] = set()
+    for role, label in bindings.items():
+        true = np.asarray(world.object_pose(label)[0])
+        best, best_d = None, 0.05
+        for det in observation.objects:
+            if det.label in taken or base_label(det.label) != base_label(label):
+                continue
+            d = float(np.linalg.norm(det.position - true))
+            if d < best_d:
+                best, best_d = det.label, d
+        if best is None:
+            lost.append(label)
+        else:
+            out[role] = best
+            taken.add(best)
+    return out, lost
 
 
-def _pose_errors(world, observation, labels: list[str]) -> dict[str, dict]:
+def _pose_errors(world, observation, truth: dict[str, str],
+                 seen: dict[str, str]) -> dict[str, dict]:
     """Distance (mm) between the perceived and the true position of each bound object."""
     out = {}
-    for label in labels:
-        if label not in observation:
+    for role, label in truth.items():
+        if role not in seen:
             continue
-        det = observation.get(label)
+        det = observation.get(seen[role])
         pos, _ = world.object_pose(label)
         out[label] = {"position_mm": round(float(np.linalg.norm(det.position - pos)) * 1000, 2)}
     return out
@@ -79,9 +75,11 @@ def run_trial(spec: dict) -> dict:
     spec : dict
         ``suite``, ``group``, ``index``, ``seed``, ``library`` (directory), ``skill`` (name),
         ``scene`` (scene name), ``scene_kwargs`` (roles, pinned ``label: [x, y, yaw]``),
-        ``bindings`` (role -> label), ``perception`` (``vision``/``manual``/``truth``),
-        ``cameras``, ``symmetric`` (frame choice), ``check`` (``judge`` or ``placed``),
-        ``config`` (what varies, recorded as is).
+        ``bindings`` (role -> true label), ``perception`` (``vision``/``manual``/``truth``),
+        ``cameras``, ``symmetric`` (frame choice), ``reachable`` (False: the arm reaches an object
+        of the layout in no posture; the trial is recorded as unreachable, not run),
+        ``config`` (what varies, recorded as is); ``kind="flow"`` types ``lines`` into the
+        assistant instead (``fresh_library``: in a new copy of the seed library).
 
     Returns
     -------
@@ -90,9 +88,15 @@ def run_trial(spec: dict) -> dict:
         (safety and tracking numbers), ``perception_error`` and ``wall_time``.
     """
     t0 = time.perf_counter()
-    rec = {k: spec.get(k) for k in ("suite", "group", "index", "seed", "skill", "bindings",
-                                    "perception", "cameras", "symmetric", "config")}
+    rec = {k: spec.get(k) for k in ("suite", "group", "index", "seed", "base_seed", "split",
+                                    "skill", "bindings", "perception", "cameras", "symmetric",
+                                    "config")}
     rec["decision"] = spec.get("decision", "match")
+    if spec.get("reachable") is False:  # no posture of the arm reaches it: not CLASP's failure
+        rec.update(success=False, unreachable=True,
+                   reason="unreachable: no arm posture reaches an object of this layout (IK)")
+        rec["wall_time"] = round(time.perf_counter() - t0, 2)
+        return rec
     try:
         rec.update(_flow(spec) if spec.get("kind") == "flow" else _execute(spec))
     except Exception as exc:  # a crash is a failed trial with its reason, never a lost one
@@ -105,10 +109,15 @@ def run_trial(spec: dict) -> dict:
 def _flow(spec: dict) -> dict:
     """The Fig. 1 chat flow through :class:`core.assistant.session.Assistant`: ``spec["lines"]``
     are typed in turn; the outcome is the physics verdict of the last ``outcome`` event."""
+    import tempfile
+
     from core.assistant.session import Assistant
 
-    assistant = Assistant(library=spec["library"], scene=spec["scene"], seed=spec["seed"],
-                          perception=spec.get("perception", "truth"))
+    tmp = tempfile.TemporaryDirectory(prefix="clasp-flow-") if spec.get("fresh_library") else None
+    library = str(Path(tmp.name) / "library") if tmp else spec["library"]
+    assistant = Assistant(library=library, scene=spec["scene"], seed=spec["seed"],
+                          perception=spec.get("perception", "vision"),
+                          demo_seed=spec.get("demo_seed"))
     events = []
     try:
         for line in spec["lines"]:
@@ -116,6 +125,8 @@ def _flow(spec: dict) -> dict:
                        for e in assistant.handle(line)]
     finally:
         assistant.close()
+        if tmp is not None:
+            tmp.cleanup()
     outcome = assistant.last_outcome or {}
     decisions = [e["message"] for e in events if e["kind"] == "decision"]
     errors = [e["message"] for e in events if e["kind"] == "error"]
@@ -128,6 +139,7 @@ def _flow(spec: dict) -> dict:
 def _execute(spec: dict) -> dict:
     from core.assistant.frames import skill_frames
     from core.assistant.session import judge
+    from core.assistant.trajectory import skill_trajectory
     from core.robot.execute import execute_trajectory
     from core.robot.scenes import make_scene
     from core.robot.world import World
@@ -141,20 +153,21 @@ def _execute(spec: dict) -> dict:
     with World(seed=int(spec["seed"])) as world:
         world.load_scene(scene)
         truth = {o["label"]: o for o in world.objects_truth()}
-        obs = perceive(world, spec.get("perception", "truth"), int(spec.get("cameras", 1)))
+        obs = perceive(world, spec.get("perception", "vision"), int(spec.get("cameras", 1)))
+        seen, lost = bind_detections(world, obs, bindings)
         out: dict = {"truth": {lb: {"position": [round(x, 4) for x in o["position"]],
                                     "quaternion": [round(x, 4) for x in o["quaternion"]]}
                                for lb, o in truth.items()},
-                     "perception_error": _pose_errors(world, obs, list(bindings.values()))}
-        lost = [lb for lb in bindings.values() if lb not in obs]
+                     "perception_error": _pose_errors(world, obs, bindings, seen)}
         if lost:
             return {**out, "success": False,
                     "reason": f"not detected: {', '.join(lost)} (saw {', '.join(obs.labels())})"}
-        frames = skill_frames(skill, obs, bindings, symmetric=bool(spec.get("symmetric", True)))
+        truth_bindings, bindings = bindings, seen
+        symmetric = bool(spec.get("symmetric", True))
+        frames = skill_frames(skill, obs, bindings, symmetric=symmetric)
         out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
             f.quaternion[2], f.quaternion[3]))), 1) for role, f in frames.items()}
-        T = max(100, int(skill.duration * 50))
-        traj = skill.model.predict(frames, np.linspace(0.0, 1.0, T))
+        traj = skill_trajectory(skill, obs, bindings, world.arm.tcp_pose(), symmetric=symmetric)
         res = execute_trajectory(world, traj.phase * traj.duration, traj.position,
                                  traj.quaternion, traj.gripper)
         out["execution"] = {"ok": bool(res.ok), "reason": res.reason,
@@ -162,13 +175,7 @@ def _execute(spec: dict) -> dict:
                             "max_contact_force": round(res.max_contact_force, 1),
                             "duration": round(res.duration, 2),
                             "slowest_rate": round(res.slowest_rate, 2)}
-        if spec.get("check") == "placed":
-            roles = list(bindings)
-            if not res.ok:
-                return {**out, "success": False, "reason": f"execution stopped: {res.reason}"}
-            c = placed(world, bindings[roles[0]], bindings[roles[-1]])
-            return {**out, "success": bool(c.ok), "reason": c.reason}
-        verdict = judge(world, skill, bindings, res)
+        verdict = judge(world, skill, truth_bindings, res)
         return {**out, "success": bool(verdict["success"]), "reason": verdict["reason"],
                 "goal": verdict["goal"]}
 
@@ -205,7 +212,8 @@ def _train(job: dict, t0: float) -> dict:
     from skill_library.library import SkillLibrary
 
     lib = SkillLibrary.init(job["library"], empty=True)
-    if job["name"] in lib:
+    cached = job["name"] in lib  # the directory is keyed by the demos' seed and the code
+    if cached:
         skill = lib.load(job["name"])
         recs = skill.recordings
     else:
@@ -221,7 +229,7 @@ def _train(job: dict, t0: float) -> dict:
         skill = _task_skill(lib, skill, recs, job, source)
     return {"name": skill.name, "frames": list(skill.schema.object_order),
             "objects": {r: skill.schema.parameters[r].object for r in skill.schema.object_order},
-            "schema_source": source, "job": job,
+            "schema_source": source, "job": job, "cached": cached,
             "wall_time": round(time.perf_counter() - t0, 2)}
 
 

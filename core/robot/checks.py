@@ -13,9 +13,10 @@ import pybullet as p
 from core.objects import model_for
 from core.robot.control import quat_to_rot
 from core.robot.execute import contact_forces, force_limit
-from core.robot.world import World
+from core.robot.world import DT, World
 
-__all__ = ["CheckResult", "grasped", "inserted", "placed_on", "poured", "safe"]
+__all__ = ["THRESHOLDS", "CheckResult", "Thresholds", "grasped", "inserted", "placed_on",
+           "poured", "safe"]
 
 _FINGERS = (9, 10)
 
@@ -60,9 +61,10 @@ def _tilt(quaternion) -> float:
     return float(np.arccos(np.clip(quat_to_rot(np.asarray(quaternion))[2, 2], -1.0, 1.0)))
 
 
-def grasped(world: World, obj: str, min_height: float = 0.01) -> CheckResult:
+def grasped(world: World, obj: str, min_height: float | None = None) -> CheckResult:
     """The object is held by both fingers, lifted at least ``min_height`` off the table, and
     touches nothing else (particles inside it excepted)."""
+    min_height = THRESHOLDS.grasp_height if min_height is None else min_height
     touch = _touching(world, world.bodies[obj])
     lift = _bottom(world, obj)
     others = {k: v for k, v in touch.items() if k != "finger"}
@@ -74,32 +76,142 @@ def grasped(world: World, obj: str, min_height: float = 0.01) -> CheckResult:
     return CheckResult(ok, reason)
 
 
-def placed_on(world: World, obj: str, target: str, max_tilt: float = 0.35) -> CheckResult:
-    """``obj`` rests on ``target``'s top surface (or, for an open container, anywhere from its rim
-    down to its floor), upright, released (no finger contact), within the target's footprint."""
+@dataclass(frozen=True)
+class Thresholds:
+    """Every threshold of the success checks, in one place (the report lists them).
+
+    Attributes
+    ----------
+    max_tilt_deg : float
+        A placed object's axis may lean at most this far from the vertical (deg).
+    settle_s : float
+        A placement is judged again after this long at rest (s): it must still hold.
+    settle_drift : float
+        ...and the object must not have moved more than this meanwhile (m).
+    support_gap : float
+        A contact point lies on a support surface when within this height of it (m).
+    thin_feature : float
+        A top narrower than this radius (m) is a thin feature (the station's 14.5 mm shaft
+        tip): balancing on it is not a placement.
+    pour_fraction : float
+        Share of the source's particles that must end inside the target.
+    insert_tolerance, insert_height, insert_tilt_deg : float
+        Ring on the shaft: axis offset within the clearance plus this (m), within this of its
+        seat (m), at most this tilt (deg).
+    grasp_height : float
+        A grasped object is lifted at least this far off the table (m).
+    """
+
+    max_tilt_deg: float = 10.0
+    settle_s: float = 1.0
+    settle_drift: float = 0.005
+    support_gap: float = 0.006
+    thin_feature: float = 0.02
+    pour_fraction: float = 0.8
+    insert_tolerance: float = 0.0005
+    insert_height: float = 0.003
+    insert_tilt_deg: float = 5.7
+    grasp_height: float = 0.01
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+THRESHOLDS = Thresholds()
+"""The thresholds every check uses (see :class:`Thresholds`)."""
+
+
+def _contacts_local(world: World, body: int, other: int, tpos, tquat) -> np.ndarray:
+    """Contact points (n, 3) between ``body`` and ``other`` in ``other``'s frame (m)."""
+    pts = [c[6] for c in p.getContactPoints(bodyA=body, bodyB=other,
+                                            physicsClientId=world.client)]
+    if not pts:
+        return np.zeros((0, 3))
+    return (np.asarray(pts) - tpos) @ quat_to_rot(tquat)
+
+
+def _inside_footprint(tm, local_xy, margin: float = 0.0) -> bool:
+    """Whether a point (2,) in the target's frame lies over its footprint: a disc for round
+    shapes (plate, cans, station is square), a rectangle for boxes."""
+    x, y = float(local_xy[0]), float(local_xy[1])
+    if tm.shape in ("cylinder", "open_cylinder", "sphere", "ring"):
+        return float(np.hypot(x, y)) <= tm.size[0] / 2 - margin
+    return abs(x) <= tm.size[0] / 2 - margin and abs(y) <= tm.size[1] / 2 - margin
+
+
+def _on_support(tm, pts: np.ndarray, th: Thresholds) -> tuple[bool, str]:
+    """Whether every contact point (n, 3, target frame) lies on one of the target's support
+    surfaces: its flat top; for a container, also its rim and anything inside it; for the
+    station, the base's top around the shaft (its tip is a thin feature)."""
+    if len(pts) == 0:
+        return False, "no contact with it"
+    top = tm.size[2] / 2
+    if tm.shape == "station":
+        base = -tm.size[2] / 2 + tm.params["base_height"]
+        shaft = tm.params["shaft_radius"]
+        on_base = np.abs(pts[:, 2] - base) <= th.support_gap
+        if on_base.all():
+            return True, "on the base around the shaft"
+        if shaft < th.thin_feature and np.any(pts[:, 2] > base + th.support_gap):
+            return False, f"balanced on the shaft ({shaft * 1000:.1f} mm radius, a thin feature)"
+        return False, "not resting on the base's top"
+    if tm.container:  # on the rim, or inside down to the floor
+        return bool(np.all(pts[:, 2] >= -top - th.support_gap)), "in or on the container"
+    if tm.shape in ("cylinder", "box"):
+        ok = bool(np.all(np.abs(pts[:, 2] - top) <= th.support_gap))
+        return ok, "on its top" if ok else (
+            f"touching its side ({1000 * float(np.min(pts[:, 2] - top)):.0f} mm below the top)")
+    return False, f"a {tm.shape} has no surface to rest on"
+
+
+def _placement(world: World, obj: str, target: str, th: Thresholds) -> tuple[bool, str, dict]:
     pos, quat = world.object_pose(obj)
     tpos, tquat = world.object_pose(target)
     tm = model_for(target)
     local = quat_to_rot(tquat).T @ (pos - tpos)
-    inside = abs(local[0]) <= tm.size[0] / 2 and abs(local[1]) <= tm.size[1] / 2
-    gap = _bottom(world, obj) - (tpos[2] + tm.size[2] / 2)
     touch = _touching(world, world.bodies[obj])
-    tilt = _tilt(quat) if model_for(obj).symmetry != "full" else 0.0
     released = "finger" not in touch and not any(k.startswith("panda") for k in touch)
-    level_ok = abs(gap) < 0.012
-    if tm.container:  # an open container: resting on its rim or inside on its floor
-        floor = -tm.size[2] + tm.params.get("wall", 0.004)
-        level_ok = floor - 0.012 < gap < 0.012
-    on = target in touch and level_ok and "table" not in touch
-    ok = inside and on and released and tilt <= max_tilt
+    tilt = _tilt(quat) if model_for(obj).symmetry != "full" else 0.0
+    pts = _contacts_local(world, world.bodies[obj], world.bodies[target], tpos, tquat)
+    supported, how = _on_support(tm, pts, th)
+    inside = _inside_footprint(tm, local[:2])
+    ok = (released and target in touch and "table" not in touch and supported and inside
+          and np.degrees(tilt) <= th.max_tilt_deg)
+    numbers = {"offset": local, "tilt": tilt, "touch": sorted(touch), "how": how,
+               "inside": inside, "released": released, "position": pos}
+    return bool(ok), how, numbers
+
+
+def placed_on(world: World, obj: str, target: str,
+              thresholds: Thresholds = THRESHOLDS, settle: bool = True) -> CheckResult:
+    """``obj`` rests on ``target``: released (no finger or arm contact), touching the target and
+    not the table, every contact on one of the target's support surfaces (its flat top; for an
+    open container its rim or its inside; for the station the base around the shaft, never the
+    shaft's thin tip), its centre over the target's real footprint (a disc for round targets),
+    tilted at most ``max_tilt_deg``, and all of that still true, without drifting, after
+    ``settle_s`` of simulated time at rest (``settle=False`` skips the wait).
+    """
+    th = thresholds
+    ok, how, n = _placement(world, obj, target, th)
+    drift = 0.0
+    if ok and settle:
+        world.step(int(round(th.settle_s / DT)))
+        ok, how, n2 = _placement(world, obj, target, th)
+        drift = float(np.linalg.norm(n2["position"] - n["position"]))
+        ok = ok and drift <= th.settle_drift
+        n = n2
+    local = n["offset"]
     reason = (f"{obj} on {target}: offset ({local[0] * 1000:.0f}, {local[1] * 1000:.0f}) mm from "
-              f"its centre, bottom {gap * 1000:.1f} mm above its top, tilt "
-              f"{np.degrees(tilt):.0f} deg, touching {sorted(touch) or 'nothing'}")
-    return CheckResult(ok, reason)
+              f"its centre ({'inside' if n['inside'] else 'outside'} its footprint), {how}, tilt "
+              f"{np.degrees(n['tilt']):.0f} deg, touching {n['touch'] or 'nothing'}"
+              + (f", drifted {drift * 1000:.1f} mm while settling" if drift else ""))
+    return CheckResult(bool(ok), reason)
 
 
-def poured(world: World, source: str, target: str, fraction: float = 0.8) -> CheckResult:
-    """At least ``fraction`` of the particles that started in ``source`` are inside ``target``."""
+def poured(world: World, source: str, target: str, fraction: float | None = None) -> CheckResult:
+    """At least ``fraction`` (default :attr:`Thresholds.pour_fraction`) of the particles that
+    started in ``source`` are inside ``target``."""
+    fraction = THRESHOLDS.pour_fraction if fraction is None else fraction
     pts = world.particle_positions(source)
     if len(pts) == 0:
         return CheckResult(False, f"{source} holds no particles")
@@ -120,8 +232,10 @@ def poured(world: World, source: str, target: str, fraction: float = 0.8) -> Che
                            f"need {100 * fraction:.0f}%")
 
 
-def inserted(world: World, ring: str, station: str, tolerance: float = 0.0005) -> CheckResult:
+def inserted(world: World, ring: str, station: str, tolerance: float | None = None) -> CheckResult:
     """The ring is on the shaft (axis offset within the radial clearance) and seated on the base."""
+    th = THRESHOLDS
+    tolerance = th.insert_tolerance if tolerance is None else tolerance
     rpos, rquat = world.object_pose(ring)
     spos, squat = world.object_pose(station)
     rm, sm = model_for(ring), model_for(station)
@@ -131,7 +245,8 @@ def inserted(world: World, ring: str, station: str, tolerance: float = 0.0005) -
     seat = -sm.size[2] / 2 + sm.params["base_height"] + rm.size[2] / 2
     height = float(local[2] - seat)
     tilt = _tilt(rquat)
-    ok = offset <= clearance + tolerance and abs(height) <= 0.003 and tilt < 0.1
+    ok = (offset <= clearance + tolerance and abs(height) <= th.insert_height
+          and np.degrees(tilt) <= th.insert_tilt_deg)
     return CheckResult(ok, f"{ring}: axis offset {offset * 1000:.2f} mm (clearance "
                            f"{clearance * 1000:.1f} mm), {height * 1000:.1f} mm above its seat, "
                            f"tilt {np.degrees(tilt):.1f} deg")

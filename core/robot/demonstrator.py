@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pybullet as p
 
 from core.objects import GRASP_OPENING, GRASP_REACH, GRIPPER_MAX, grasp_anchor, model_for
 from core.robot.control import rotvec
@@ -61,6 +62,11 @@ PITCH_POSTURE = np.radians([-50.0, 44.0, 0.0, -129.0, 99.0, 91.0, -128.0])
 """Where the demonstrator's other hand keeps the elbow for a pitch pour: out to the side, the
 wrist turned half a turn (hand x axis up). From the home posture the arm would drift into a
 folded, shoulder-at-its-limit configuration on the way to the side grasp."""
+ROLL_REACH = 0.033
+"""A side grasp for a roll pour takes the source this far (m) in from its end face: the palm
+stays about 8 mm short of the end (at 40.5 mm the palm touched the can's end as soon as an
+execution sat 2.5 mm deeper than the demonstration, and pressed on it with 70 N by the pour;
+measured on dev scenes of the tabletop pour)."""
 PITCH_LEAD = -0.04
 PITCH_LIP = 0.02
 PITCH_REACH = 0.030
@@ -251,6 +257,32 @@ def _pick_top(person: _Person, world: World, label: str, depth: float | None = N
     return float(g[2] - pos[2])
 
 
+CARRY_CLEARANCE = 0.05
+"""Height (m) by which a carried object's underside clears the tallest other object on the
+table: a person lifts what they carry over everything before moving it across."""
+
+
+def _carry_height(world: World, held: str) -> float:
+    """TCP height (m) at which ``held`` (in the hand) clears every other object by
+    :data:`CARRY_CLEARANCE`."""
+    tops = [_top(world, lb) for lb in world.bodies if lb != held]
+    lo, _hi = p.getAABB(world.bodies[held], -1, physicsClientId=world.client)
+    hang = float(world.arm.tcp_pose()[0][2] - lo[2])
+    return max(tops, default=0.0) + CARRY_CLEARANCE + hang
+
+
+def _carry(person: _Person, world: World, held: str, pos, R, via: float = 0.05) -> None:
+    """Carry ``held`` to the TCP pose ``(pos, R)``: up to the carry height, across (turning the
+    hand on the way, the path bowed by up to ``via``), then down onto ``pos``."""
+    z = _carry_height(world, held)
+    pos = np.asarray(pos, dtype=float)
+    if person.pos[2] < z - 0.01:
+        person.go([*person.pos[:2], z], person.rot, speed=0.15)
+    person.go([pos[0], pos[1], max(z, pos[2])], R, via=via)
+    if pos[2] < z - 0.005:
+        person.go(pos, R, speed=0.12)
+
+
 def _held_offset(world: World, label: str) -> np.ndarray:
     """Where the held object's centre is relative to the TCP, in world axes (3,): what a person
     sees and corrects for when aligning it."""
@@ -266,7 +298,7 @@ def _pick_and_place(person: _Person, world: World, pick: str, place: str) -> Non
     h = model_for(pick).size[2]
     bottom = np.array([target[0], target[1], _top(world, place) + 0.008])
     release = bottom + [0, 0, h / 2] - off
-    person.go(release + [0, 0, 0.10], R, via=0.05)
+    _carry(person, world, pick, release + [0, 0, 0.10], R)
     person.go(release, R, speed=0.08, precise=True, tol=0.003)
     person.grip(True, 0.5)
     person.go(release + [0, 0, 0.12], R, speed=0.15)
@@ -327,7 +359,7 @@ def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> N
     a = _approach_axis(quat)
     # the fingers take the end of the source, the palm short of its end face (further short for
     # a pitch, which tips the end face towards the palm)
-    reach = 0.0405 if mode == "roll" else PITCH_REACH
+    reach = ROLL_REACH if mode == "roll" else PITCH_REACH
     if mode == "pitch":
         person.hand.set_posture(PITCH_POSTURE)
     g = pos + [0.0, 0.0, SIDE_HEIGHT] - max(0.008, m.size[1] / 2 - reach) * a
@@ -363,7 +395,7 @@ def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> N
         return lip + [0, 0, (1 - b) * (m.size[2] + 0.03)] - Rt @ lip_local, Rt
 
     start, _ = tilted(0.0)
-    person.go(start + [0, 0, 0.03], R2, via=0.05)
+    _carry(person, world, source, start + [0, 0, 0.03], R2)
     person.go(start, R2, speed=0.08, precise=True, tol=0.003)
     if mode == "roll":
         person.path(tilted, person.t(3.0))
@@ -391,7 +423,7 @@ def _insert(person: _Person, world: World, ring: str, station: str, pick: bool =
     off[2] = 0.0
     top = _top(world, station)
     above = np.array([spos[0], spos[1], top + 0.035 + model_for(ring).size[2] / 2 + 0.004]) - off
-    person.go(above + [0, 0, 0.05], R, via=0.05)
+    _carry(person, world, ring, above + [0, 0, 0.05], R)
     person.go(above, R, speed=0.08, precise=True, tol=0.001)
     release = np.array([spos[0], spos[1], top - PALM_CLEARANCE + 0.006]) - off
     person.go(release, R, speed=0.04, precise=True, tol=0.0015)

@@ -43,7 +43,7 @@ import numpy as np
 from core.tpkmp.data import BLOCKS
 from core.tpkmp.kmp import KMP
 
-__all__ = ["CompatibilityReport", "Region", "compatibility"]
+__all__ = ["CompatibilityReport", "Eq1Report", "Region", "compatibility", "eq1_literal"]
 
 POSE_DIMS = (0, 1, 2, 3, 4, 5)
 
@@ -237,3 +237,57 @@ def compatibility(
         )
         ok, reason = True, f"regions {spans}; worst margin {worst:.4f}"
     return CompatibilityReport(phase, owner, regions, worst, ok, reason, sd_a, sd_b, dims, tau)
+
+
+@dataclass
+class Eq1Report:
+    """The paper's Eq. 1 taken literally (see :func:`eq1_literal`).
+
+    Attributes
+    ----------
+    compatible : bool
+    dominated : dict of str to float
+        Fraction of the phase samples dominated by ``a``, by ``b`` and by neither (``none``).
+    reason : str
+    tau : float
+    """
+
+    compatible: bool
+    dominated: dict
+    reason: str
+    tau: float
+
+    def to_dict(self) -> dict:
+        return {"compatible": self.compatible, "dominated": dict(self.dominated),
+                "reason": self.reason, "tau": self.tau}
+
+
+def eq1_literal(a: KMP, b: KMP, tau: float = 0.01, *, dims: tuple[int, ...] | None = None,
+                phase: np.ndarray | int = 200) -> Eq1Report:
+    """The paper's Eq. 1 as written, with none of CLASP's relaxations.
+
+    At each phase sample, ``a`` dominates iff its std is lower than ``b``'s by more than ``tau``
+    in *every* compared pose dimension (and symmetrically for ``b``); the two are compatible iff
+    every sample is dominated by exactly one of them and each dominates somewhere. There are no
+    ties within a block, no transit or hand-over runs and no allowance for undominated samples:
+    this is the column the report puts next to CLASP's rule (:func:`compatibility`).
+    """
+    phase = np.linspace(0.0, 1.0, phase) if np.ndim(phase) == 0 else np.asarray(phase, float)
+    dims = list(POSE_DIMS if dims is None else dims)
+    sd = []
+    for kmp in (a, b):
+        _, cov = kmp.predict(phase)
+        sd.append(np.sqrt(np.clip(np.diagonal(cov, axis1=1, axis2=2)[:, dims], 0.0, None)))
+    a_dom = np.all(sd[0] < sd[1] - tau, axis=1)
+    b_dom = np.all(sd[1] < sd[0] - tau, axis=1)
+    none = ~(a_dom | b_dom)
+    frac = {"a": float(a_dom.mean()), "b": float(b_dom.mean()), "none": float(none.mean())}
+    if none.any():
+        first = phase[np.flatnonzero(none)[0]]
+        ok, why = False, (f"{100 * frac['none']:.0f}% of the phase is dominated by neither in "
+                          f"every dimension (first at s = {first:.2f})")
+    elif not a_dom.any() or not b_dom.any():
+        ok, why = False, f"{'a' if not a_dom.any() else 'b'} dominates nowhere"
+    else:
+        ok, why = True, "every sample dominated by exactly one KMP in every dimension"
+    return Eq1Report(ok, frac, why, tau)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.tpkmp.alignment import align_indices
+from core.tpkmp.arrangement import arrangement_stats, inflation, looseness
 from core.tpkmp.data import BLOCKS, Demonstration, Trajectory
 from core.tpkmp.fusion import fuse_poses, local_to_world
 from core.tpkmp.gmm import GMM
@@ -53,6 +54,7 @@ DEFAULTS: dict = {
     "dtw_band": 0.25,
     "fusion_iterations": 3,
     "fusion_floor": [0.001, 0.02],
+    "extrapolation": False,
 }
 """Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
 
@@ -87,6 +89,11 @@ tilted the hand 29 degrees; with the floor it is the expected compromise, pointi
 ``lambda_cov = 50`` (rather than a few): with the calibrated scale it barely changes the
 predicted variances (grasp std 1.29 vs 1.21 mm, place error 1.7 vs 1.5 mm), but it conditions
 the covariance system 10x better, so the fused prediction is far less sensitive to rounding.
+
+``extrapolation`` (off by default; skills learned by CLASP turn it on) stores the frames'
+demonstrated arrangement and inflates a frame's configuration-induced spread when the frames
+stand beyond it (:mod:`core.tpkmp.arrangement`); inside the demonstrated arrangement the
+prediction is the plain product.
 
 ``gmr_spread`` adds the between-component spread to the GMR covariance (law of total
 covariance). Off by default: a broad component's linear regression extrapolated far from its
@@ -263,6 +270,8 @@ class TPKMP:
             xi = np.column_stack([np.concatenate(pos), rot, np.concatenate(grip)])
             kmps[n] = _local_kmp(np.tile(phase, len(demos)), xi, hp)
         duration = float(np.mean([d.duration for d in demos]))
+        if hp.get("extrapolation") and len(names) > 1:
+            hp["arrangement"] = arrangement_stats([d.frames for d in demos], names)
         return cls(names, kmps, aux, duration, hp)
 
     def local(self, name: str) -> KMP:
@@ -287,7 +296,14 @@ class TPKMP:
                     f"missing frame {name!r}: predict needs frames {self.frame_names}, "
                     f"got {sorted(frames)}"
                 )
+        stats = self.hyper.get("arrangement")
+        alpha = inflation(stats, frames, self.frame_names) if stats else {}
+        for name in self.frame_names:
             mean, cov = self.kmps[name].predict(phase)
+            a = alpha.get(name, 1.0)
+            if a > 1.0:  # beyond the demonstrated arrangement: the loose part grows
+                grow = 1.0 + (a - 1.0) * looseness(cov)
+                cov = cov * grow[:, None, None]
             p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
             out.append((p, q, g, c + floor))
         return out

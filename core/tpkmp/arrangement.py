@@ -1,0 +1,94 @@
+"""Extrapolation-aware fusion: a frame's spread that comes from the other frames grows when they
+stand where the demonstrations never put them.
+
+With 2-5 demonstrations, a frame that does not matter in a phase (the pour target while the
+source is grasped) has a local spread estimated from how far the other frames moved across the
+demonstrations: a few centimetres. Placed 30 cm beyond that, its local prediction is 30 cm off
+but still "certain" to a few centimetres, and even a 3 % weight in the product of Gaussians
+pulls the grasp by a centimetre (measured on the seed pour in the tabletop scene: the fingers
+met the can's end 11 mm off its axis and pushed it away).
+
+The remedy keeps the model's own numbers where the demonstrations apply and inflates only what
+they cannot know. For each ordered pair of frames ``(p, q)`` the fit stores how ``q`` stood in
+``p`` across the demonstrations, the *arrangement* ``r = [x, y, z, L cos(yaw), L sin(yaw)]`` of
+``q``'s origin and yaw in ``p``'s frame (``L`` = :data:`YAW_LENGTH` per radian), as a mean and a
+covariance regularised by :data:`SPREAD_FLOOR`. At prediction the current arrangement's squared
+Mahalanobis distance, per dimension, gives ``alpha_p = max(1, max_q d2_pq / 5)``. Frame ``p``'s
+covariance at phase ``s`` is scaled by ``1 + (alpha_p - 1) lambda_p(s)``, where the looseness
+``lambda_p(s) = 1 - v_min / v(s)`` compares its mean position variance with the smallest it ever
+has: where ``p`` is as certain as it gets (it governs), nothing changes; where it is loose
+because the other frames moved, its spread grows with how far they are now. Two loose frames in
+transit grow alike, so their blend is unchanged. Inside the demonstrated arrangement
+(``d2 <= 5``) the prediction is the plain product of Gaussians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.tpkmp.data import BLOCKS
+from core.tpkmp.poses import Frame
+
+__all__ = ["LOOSE", "SPREAD_FLOOR", "YAW_LENGTH", "arrangement_stats", "inflation", "looseness",
+           "relative_arrangement"]
+
+YAW_LENGTH = 0.1
+"""Metres per radian of relative yaw in the arrangement vector (a quarter turn ~ 16 cm)."""
+SPREAD_FLOOR = 0.02
+"""Std (m) added to every direction of the demonstrated arrangement: smaller differences than
+this are not an extrapolation."""
+LOOSE = (0.01, 0.03)
+"""Position std (m) up to which a frame counts as certain (no inflation) and from which it counts
+as loose (full inflation); the same 1 cm as the composition's governance."""
+_DIM = 5
+
+
+def relative_arrangement(p: Frame, q: Frame) -> np.ndarray:
+    """Arrangement (5,) of frame ``q`` seen from frame ``p``: ``q``'s origin in ``p``'s axes and
+    its yaw relative to ``p`` on a circle of radius :data:`YAW_LENGTH`."""
+    Rp = p.rotation
+    x = Rp.T @ (np.asarray(q.position, float) - np.asarray(p.position, float))
+    Rrel = Rp.T @ q.rotation
+    yaw = float(np.arctan2(Rrel[1, 0], Rrel[0, 0]))
+    return np.array([*x, YAW_LENGTH * np.cos(yaw), YAW_LENGTH * np.sin(yaw)])
+
+
+def arrangement_stats(frames: list[dict[str, Frame]], names: list[str]) -> dict:
+    """Mean and regularised covariance of every ordered frame pair's arrangement over the
+    demonstrations (``frames[i][name]``); plain data keyed ``"p|q"``."""
+    out = {}
+    for p in names:
+        for q in names:
+            if p == q:
+                continue
+            r = np.stack([relative_arrangement(f[p], f[q]) for f in frames])
+            mean = r.mean(axis=0)
+            cov = np.cov(r.T, bias=True) if len(r) > 1 else np.zeros((_DIM, _DIM))
+            cov = cov + SPREAD_FLOOR**2 * np.eye(_DIM)
+            out[f"{p}|{q}"] = {"mean": mean.tolist(), "cov": cov.tolist()}
+    return out
+
+
+def inflation(stats: dict, frames: dict[str, Frame], names: list[str]) -> dict[str, float]:
+    """``alpha_p`` per frame for the current frames (1 inside the demonstrated arrangement)."""
+    out = {}
+    for p in names:
+        worst = 0.0
+        for q in names:
+            entry = stats.get(f"{p}|{q}")
+            if p == q or entry is None:
+                continue
+            d = relative_arrangement(frames[p], frames[q]) - np.asarray(entry["mean"], float)
+            d2 = float(d @ np.linalg.solve(np.asarray(entry["cov"], float), d))
+            worst = max(worst, d2)
+        out[p] = max(1.0, worst / _DIM)
+    return out
+
+
+def looseness(local_cov: np.ndarray) -> np.ndarray:
+    """``lambda(s)`` in [0, 1] (T,) from a frame's local covariance (T, 7, 7): 0 at a position
+    std (root of the mean variance) of at most ``LOOSE[0]``, 1 from ``LOOSE[1]``."""
+    pos = list(BLOCKS["position"])
+    sd = np.sqrt(np.maximum(np.diagonal(local_cov, axis1=1, axis2=2)[:, pos].mean(axis=1), 1e-18))
+    lo, hi = np.log(LOOSE[0]), np.log(LOOSE[1])
+    return np.clip((np.log(sd) - lo) / (hi - lo), 0.0, 1.0)

@@ -1,0 +1,79 @@
+"""Extrapolation-aware fusion: nothing changes inside the demonstrated arrangement; beyond it,
+the loose frame stops pulling the certain one's goal (numbers on synthetic pick-and-place)."""
+
+import numpy as np
+import pytest
+
+from core.tpkmp import TPKMP, Frame
+from core.tpkmp.arrangement import LOOSE, inflation, looseness, relative_arrangement
+from core.tpkmp.synthetic import pick_place_demos
+
+PLACE = 0.97  # the release: the target frame governs
+
+
+@pytest.fixture(scope="module")
+def demos():
+    # frames placed within +-3 cm across the demos, 4 mm of hand noise: as narrow as a person's
+    return pick_place_demos(4, seed=2, spread=0.03, noise=0.004)
+
+
+@pytest.fixture(scope="module")
+def models(demos):
+    return TPKMP.fit(demos), TPKMP.fit(demos, extrapolation=True)
+
+
+def _frames(dx: float) -> dict[str, Frame]:
+    yaw = 0.3
+    return {"object": Frame([0.5 - dx, -0.2 + 0.3 * dx, 0.02], [0, 0, 0, 1]),
+            "target": Frame([0.5 + 0.3 * dx, 0.25 + dx, 0.02],
+                            [0, 0, np.sin(yaw / 2), np.cos(yaw / 2)])}
+
+
+def _place_error(model, frames) -> float:
+    goal = frames["target"].position + frames["target"].rotation @ np.array([0.0, 0.0, 0.03])
+    return float(np.linalg.norm(model.predict(frames, np.array([PLACE])).position[0] - goal))
+
+
+def test_inside_the_demonstrated_arrangement_the_prediction_is_the_plain_product(demos, models):
+    plain, ext = models
+    for d in demos:
+        assert set(inflation(ext.hyper["arrangement"], d.frames, ext.frame_names).values()) == {1.0}
+        a, b = plain.predict(d.frames, 300), ext.predict(d.frames, 300)
+        assert np.array_equal(a.position, b.position)
+        assert np.array_equal(a.covariance, b.covariance)
+
+
+def test_beyond_it_the_goal_no_longer_drifts_with_the_distance(models):
+    plain, ext = models
+    far = _frames(0.6)
+    alpha = inflation(ext.hyper["arrangement"], far, ext.frame_names)
+    assert alpha["object"] > 10 and alpha["target"] > 5
+    # the plain product's release drifts with how far the frames are moved (the object frame is
+    # "certain" to ~2 cm of a pose 60 cm off); the extrapolation-aware one stays put
+    errs_plain = [_place_error(plain, _frames(dx)) for dx in (0.0, 0.3, 0.6)]
+    errs_ext = [_place_error(ext, _frames(dx)) for dx in (0.0, 0.3, 0.6)]
+    assert errs_plain[2] > 2.5 * errs_plain[0] and errs_plain[2] > 0.001
+    assert max(errs_ext) < 0.0005
+    assert errs_ext[2] < 0.3 * errs_plain[2]
+
+
+def test_equivariance_under_a_world_transform_is_kept():
+    world = Frame([0.1, -0.3, 0.05], [0, 0, np.sin(0.4), np.cos(0.4)])
+    a = TPKMP.fit(pick_place_demos(4, seed=2, spread=0.03), extrapolation=True)
+    b = TPKMP.fit(pick_place_demos(4, seed=2, spread=0.03, world=world), extrapolation=True)
+    frames = _frames(0.4)
+    pa = a.predict(frames, 200).position
+    pb = b.predict({n: world.compose(f) for n, f in frames.items()}, 200).position
+    assert np.abs(pa @ world.rotation.T + world.position - pb).max() < 1e-6
+
+
+def test_arrangement_and_looseness_by_hand():
+    p = Frame([0.0, 0.0, 0.0], [0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)])  # yaw 90 deg
+    q = Frame([0.0, 1.0, 0.0], [0, 0, 0, 1])
+    r = relative_arrangement(p, q)
+    assert r[:3] == pytest.approx([1.0, 0.0, 0.0])  # +y of the world is p's +x
+    assert r[3:] == pytest.approx([0.0, -0.1])  # q is turned -90 deg relative to p
+    cov = np.zeros((3, 7, 7))
+    for k, sd in enumerate((LOOSE[0], np.sqrt(LOOSE[0] * LOOSE[1]), LOOSE[1] * 2)):
+        cov[k, :3, :3] = np.eye(3) * sd**2
+    assert looseness(cov) == pytest.approx([0.0, 0.5, 1.0])
