@@ -1,13 +1,15 @@
 """``clasp library ...``: init, list, show, export, import (plus check, delete, rename).
 
-Every sub-command takes ``--library DIR`` (default :meth:`SkillLibrary.default_root`); a library
-directory that does not exist yet is created holding the seed skills. Errors print one line to
-stderr and return 2.
+Every sub-command takes ``--library DIR`` (before or after the action; default ``$CLASP_LIBRARY``,
+else :meth:`SkillLibrary.default_root`); a library directory that does not exist yet is created
+holding the seed skills. ``--help`` works on ``clasp library`` and on every action. Errors print
+one line to stderr and return 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -16,16 +18,21 @@ from skill_library.library import SkillLibrary
 from skill_library.skill import Skill
 from skill_library.yaml_io import dump_yaml
 
-__all__ = ["build_parser", "library_main"]
+__all__ = ["LIBRARY_ENV", "build_parser", "library_main"]
+
+LIBRARY_ENV = "CLASP_LIBRARY"
+"""Environment variable naming the library directory when ``--library`` is not given."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``clasp library`` argument parser."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--library", metavar="DIR", default=argparse.SUPPRESS,
-                        help="library directory (default: the per-user library)")
+                        help=f"library directory (default: ${LIBRARY_ENV}, else "
+                        f"{SkillLibrary.default_root()})")
     p = argparse.ArgumentParser(prog="clasp library", parents=[common],
-                                description="Manage a CLASP skill library.")
+                                description="Manage a CLASP skill library. Each action has "
+                                "its own --help; --library DIR goes before or after it.")
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     init = sub.add_parser("init", parents=[common], help="create a library (with seed skills)")
     init.add_argument("dir", nargs="?", metavar="DIR", help="library directory to create")
@@ -55,7 +62,7 @@ def library_main(argv: list[str]) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse already printed usage or help
         return int(exc.code or 0)
-    root = getattr(args, "library", None)
+    root = getattr(args, "library", None) or os.environ.get(LIBRARY_ENV) or None
     try:
         if args.action == "init":
             target = Path(args.dir or root or SkillLibrary.default_root())

@@ -24,6 +24,8 @@ EVENT_KINDS = (
     "reply",           # data: {"text": str}
     "clarify",         # data: {"question": str}
     "error",           # data: {"reason": str}
+    "progress",        # data: {"task": str, "phase": "start"|"update"|"end", "fraction": f|None,
+                       #        "remaining": s|None}: long work (perception, demos, training, ...)
 )
 
 

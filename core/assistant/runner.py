@@ -1,24 +1,190 @@
-"""Headless front ends: ``clasp run FILE`` and ``clasp decide CMD``."""
+"""Headless front ends: ``clasp run FILE`` and ``clasp decide CMD``.
+
+Text output is rendered for a terminal with rich (bold, code spans; plain text when the output is
+a file or a pipe); ``--json`` gives one JSON object per line instead. ``clasp run`` exits 0 only
+when every line ended without an error event or a failed outcome (a command refused by a
+precondition is a failed outcome), else 1, and ends with a one-line summary.
+"""
 
 from __future__ import annotations
 
 import json
+import re
 import sys
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from core.assistant.events import Event
 
-__all__ = ["decide_main", "format_event", "run_file"]
+__all__ = ["RunSummary", "classify", "decide_main", "format_event", "inline_markdown",
+           "run_file"]
+
+LABELS = {
+    "info": ("info", "dim"), "observation": ("observed", "green"),
+    "decision": ("decision", "bold yellow"), "compatibility": ("compatible?", "magenta"),
+    "demo_request": ("request", "bold magenta"), "demo_recorded": ("recorded", "blue"),
+    "skill_trained": ("trained", "blue"), "skill_added": ("library", "blue"),
+    "execution": ("execute", "yellow"), "outcome": ("outcome", "bold green"),
+    "reply": ("assistant", "bold"), "clarify": ("question", "bold yellow"),
+    "error": ("error", "bold red"), "progress": ("working", "dim"),
+}
+"""Event kind -> (label, rich style) of the text output."""
+
+_MD = re.compile(r"\*\*(.+?)\*\*|`([^`]+)`")
+SAID_BY_NEXT_EVENT = ("request_demo", "reply", "clarify")
+"""Decisions whose message the next event repeats (or, for a refused request, includes)."""
+QUICK = ("perception", "deciding")
+"""Progress that usually takes well under a few seconds: shown live in a terminal only."""
+PRINT_EVERY = 0.1
+"""Without a terminal, progress is printed each time it passes another tenth."""
+
+
+def inline_markdown(message: str, style: str = ""):
+    """A one-line message's Markdown emphasis (``**bold**``, ```code```) as a rich Text."""
+    from rich.text import Text
+
+    out = Text(style=style)
+    pos = 0
+    for m in _MD.finditer(message):
+        out.append(message[pos:m.start()])
+        if m.group(1) is not None:
+            out.append(m.group(1), style="bold")
+        else:
+            out.append(m.group(2), style="cyan")
+        pos = m.end()
+    out.append(message[pos:])
+    return out
 
 
 def format_event(ev: Event) -> str:
-    """One text line for an event (Markdown emphasis stripped)."""
+    """One plain text line for an event (Markdown emphasis stripped)."""
     return f"[{ev.kind}] {ev.message.replace('**', '').replace('`', '')}"
 
 
+def classify(events: list[Event]) -> str:
+    """``failure`` (an error event or a failed outcome), ``success`` (an outcome that
+    succeeded, nothing failed) or ``none`` (no outcome: a reply, a question, a request)."""
+    if any(e.kind == "error" or (e.kind == "outcome" and not e.data.get("success"))
+           for e in events):
+        return "failure"
+    if any(e.kind == "outcome" for e in events):
+        return "success"
+    return "none"
+
+
+@dataclass
+class RunSummary:
+    """What ``clasp run`` did: lines handled and their classification (see :func:`classify`)."""
+
+    commands: int = 0
+    successes: int = 0
+    failures: int = 0
+    failed_lines: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def add(self, line: str, events: list[Event]) -> None:
+        self.commands += 1
+        kind = classify(events)
+        self.successes += kind == "success"
+        self.failures += kind == "failure"
+        if kind == "failure":
+            self.failed_lines.append(line)
+
+    @property
+    def exit_code(self) -> int:
+        return 1 if self.failures else 0
+
+    def line(self) -> str:
+        other = self.commands - self.successes - self.failures
+        text = (f"{self.commands} command{'s' * (self.commands != 1)}: {self.successes} "
+                f"succeeded, {self.failures} failed, {other} without an outcome "
+                f"({self.seconds:.0f} s)")
+        if self.failed_lines:
+            text += "; failed: " + " | ".join(self.failed_lines[:3]) + \
+                (" | ..." if len(self.failed_lines) > 3 else "")
+        return text
+
+    def to_dict(self) -> dict:
+        return {"event": "summary", "message": self.line(),
+                "data": {"commands": self.commands, "successes": self.successes,
+                         "failures": self.failures, "failed": list(self.failed_lines),
+                         "seconds": round(self.seconds, 3), "exit_code": self.exit_code}}
+
+
+class _TextPrinter:
+    """Events as labelled, styled lines; progress on one live line in a terminal, else a line
+    each time it passes another tenth."""
+
+    def __init__(self, out) -> None:
+        from rich.console import Console
+
+        self.console = Console(file=out, highlight=False, soft_wrap=True)
+        self.live = self.console.is_terminal
+        self._open = False  # a live progress line is on screen
+        self._shown: dict[str, int] = {}
+
+    def _close(self) -> None:
+        if self._open:
+            self.console.file.write("\n")
+            self._open = False
+
+    def line(self, label: str, style: str, message) -> None:
+        from rich.text import Text
+
+        self._close()
+        text = Text(f"{label:<11} ", style=style)
+        text.append_text(message if isinstance(message, Text) else inline_markdown(message))
+        self.console.print(text)
+
+    def progress(self, key: str, fraction: float | None, message: str) -> None:
+        if self.live:
+            from rich.text import Text
+
+            self.console.file.write("\r\x1b[2K")
+            self.console.print(Text(f"{'working':<11} ", style="dim") + inline_markdown(message),
+                               end="")
+            self.console.file.flush()
+            self._open = True
+            return
+        step = -1 if fraction is None else int(fraction / PRINT_EVERY + 1e-9)
+        if self._shown.get(key) != step:
+            self._shown[key] = step
+            self.line("working", "dim", message)
+
+    def event(self, ev: Event) -> None:
+        label, style = LABELS.get(ev.kind, (ev.kind, ""))
+        phase = ev.data.get("phase")
+        if ev.kind == "execution" and phase == "progress":
+            self.progress("execution", ev.data.get("fraction"), ev.message)
+            return
+        if ev.kind == "decision" and ev.data.get("decision") in SAID_BY_NEXT_EVENT:
+            return  # the next event (request, reply, question, refusal) says it
+        if ev.kind == "progress":
+            if phase == "start" and not self.live and ev.data.get("task") in QUICK:
+                return
+            if phase == "end":
+                self._shown.pop(str(ev.data.get("task")), None)
+                return
+            if phase != "start":
+                self.progress(str(ev.data.get("task")), ev.data.get("fraction"), ev.message)
+                return
+        if ev.kind == "outcome" and not ev.data.get("success"):
+            style = "bold red"
+        self.line(label, style, ev.message)
+
+    def command(self, line: str) -> None:
+        self.line(">", "bold cyan", inline_markdown(line.replace("`", "'")))
+
+    def summary(self, s: RunSummary) -> None:
+        self.line("summary", "bold red" if s.failures else "bold green", s.line())
+
+
 def run_file(path: str, library: str | None = None, as_json: bool = False,
-             reasoner: str | None = None, out=None) -> int:
-    """Run a scripted command file; returns 0 if no error event occurred, else 1.
+             reasoner: str | None = None, out=None, scene: str = "tabletop",
+             seed: int | None = None, perception: str | None = None) -> int:
+    """Run a scripted command file; returns 0 when no line ended in an error or a failed
+    outcome, 1 otherwise (2 if the file cannot be read).
 
     One chat line per line; ``#`` comments; ``/scene NAME [--seed N]``, ``/perception MODE``,
     ``/library DIR``; a demonstration request is answered by the next line.
@@ -28,39 +194,56 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
     out = out or sys.stdout
     try:
         lines = Path(path).read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         print(f"clasp run: cannot read {path}: {exc}", file=sys.stderr)
         return 2
+    printer = None if as_json else _TextPrinter(out)
 
     def emit(ev: Event) -> None:
-        print(ev.to_json() if as_json else format_event(ev), file=out, flush=True)
+        if printer is None:
+            print(ev.to_json(), file=out, flush=True)
+        else:
+            printer.event(ev)
 
-    errors = 0
-    assistant = Assistant(library=library, reasoner=reasoner or "embedded", emit=emit)
+    summary = RunSummary()
+    t0 = time.perf_counter()
+    kwargs = {} if perception is None else {"perception": perception}
+    assistant = Assistant(library=library, reasoner=reasoner or "embedded", emit=emit,
+                          scene=scene, seed=seed, **kwargs)
     try:
         for raw in lines:
             line = raw.strip()
             if not line or line.startswith("#"):
                 continue
-            if not as_json:
-                print(f"> {line}", file=out, flush=True)
-            errors += sum(ev.kind == "error" for ev in assistant.handle(line))
+            if printer is not None:
+                printer.command(line)
+            summary.add(line, assistant.handle(line))
     finally:
         assistant.close()
-    return 1 if errors else 0
+        summary.seconds = time.perf_counter() - t0
+        if printer is None:
+            print(json.dumps(summary.to_dict()), file=out, flush=True)
+        else:
+            printer.summary(summary)
+    return summary.exit_code
 
 
-def decide_main(command: str, scene: str, library: str | None = None, as_json: bool = False,
-                reasoner: str | None = None) -> int:
-    """Print one decision for ``command`` with the objects of the scene file ``scene``."""
+def decide_main(command: str, scene: str = "tabletop", library: str | None = None,
+                as_json: bool = False, reasoner: str | None = None, seed: int | None = None,
+                out=None) -> int:
+    """Print one decision for ``command`` with the objects of ``scene`` (a scene name or a
+    YAML scene file); returns 0, or 2 when the scene, the library or the reasoner fails."""
     from core.assistant.decision import decide
-    from core.perception.manual import load_scene_file
-    from core.perception.types import Observation
+    from core.assistant.scene_source import resolve_scene
     from core.vlm.reasoner import make_reasoner
     from skill_library.library import SkillLibrary
 
+    out = out or sys.stdout
     try:
-        obs = Observation(load_scene_file(scene))
+        src = resolve_scene(scene)
+        for note in src.warnings:
+            print(f"clasp decide: warning: {note}", file=sys.stderr)
+        obs = src.observation(seed)
         lib = SkillLibrary.ensure(library)
         d = decide(command, obs, lib, make_reasoner(reasoner or "embedded"))
     except (OSError, ValueError, KeyError) as exc:
@@ -68,7 +251,17 @@ def decide_main(command: str, scene: str, library: str | None = None, as_json: b
         print(f"clasp decide: {msg}", file=sys.stderr)
         return 2
     if as_json:
-        print(json.dumps(d.to_dict()))
-    else:
-        print(f"{d.decision}: {d.message}")
+        print(json.dumps(d.to_dict()), file=out)
+        return 0
+    printer = _TextPrinter(out)
+    what = d.decision + (f" {d.skill}" if d.skill else "") + \
+        (f" (missing: {d.missing})" if d.missing else "")
+    printer.line("decision", "bold yellow", inline_markdown(f"**{what}**"))
+    if d.bindings:
+        printer.line("objects", "green", ", ".join(f"{r} = `{o}`" for r, o in d.bindings.items()))
+    if d.composition:
+        parts = " + ".join(f"{p['skill']}.{p['frame']}" for p in d.composition["parts"])
+        verdict = "holds" if d.composition.get("compatible") else "fails"
+        printer.line("compatible?", "magenta", f"{parts}: **{verdict}**")
+    printer.line("message", "", d.message)
     return 0

@@ -15,12 +15,13 @@ from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
 from core.assistant.frames import skill_frames
 from core.assistant.learn import learn_skill
+from core.assistant.preconditions import Check, PreconditionError, check_execution, check_teaching
 from core.perception.types import Observation
 from core.vlm.reasoner import Reasoner, make_reasoner
 from skill_library.library import SkillLibrary
 from skill_library.skill import Skill
 
-__all__ = ["SCRIPTED_TASKS", "Assistant"]
+__all__ = ["SCRIPTED_TASKS", "TYPICAL_DEMO_SECONDS", "Assistant", "CancelledError"]
 
 YES = {"yes", "y", "ok", "okay", "sure", "yes please", "go ahead", "do it", "please do"}
 NO = {"no", "n", "nope", "cancel", "not now", "no thanks"}
@@ -33,6 +34,26 @@ SCRIPTED_TASKS = {
     "grasp": ("pick", ("pick",)),
 }
 """What the scripted demonstrator can show when the user says "yes" headless."""
+
+TYPICAL_DEMO_SECONDS = 25.0
+"""Simulated seconds of one scripted demonstration, set-up included, before any has run (the
+insert and pour demos measured 20-30 s): the within-demo fraction of the first demo is
+estimated against it, later ones against the mean of those done."""
+
+
+class CancelledError(Exception):
+    """The user cancelled the running work (F8 in the app)."""
+
+
+def _remaining(t0: float, fraction: float) -> float | None:
+    """Wall seconds left, extrapolated from the time taken so far (None until 2% is done)."""
+    if fraction < 0.02:
+        return None
+    return max(0.0, (time.perf_counter() - t0) * (1.0 - fraction) / fraction)
+
+
+def _left(seconds: float | None) -> str:
+    return "" if seconds is None else f", about {seconds:.0f} s left"
 
 
 class Assistant:
@@ -63,6 +84,9 @@ class Assistant:
             SkillLibrary.ensure(library)
         self.reasoner: Reasoner = make_reasoner(reasoner or "embedded") \
             if not hasattr(reasoner, "match") else reasoner
+        from core.assistant.scene_source import resolve_scene
+
+        resolve_scene(scene)  # an unknown scene name fails here, listing the known ones
         self.scene_name = scene
         self.seed = seed
         self.perception_mode = perception
@@ -91,6 +115,20 @@ class Assistant:
         if self._sink is not None:
             self._sink(ev)
 
+    def progress(self, task: str, message: str, phase: str = "update",
+                 fraction: float | None = None, remaining: float | None = None, **data) -> Event:
+        """Emit a ``progress`` event: ``task`` (perception, deciding, demonstrations, training,
+        reasoner, ...), ``phase`` start / update / end, ``fraction`` in [0, 1] or None when
+        unknown, ``remaining`` wall seconds or None."""
+        return self.emit("progress", message, task=task, phase=phase,
+                         fraction=None if fraction is None else float(fraction),
+                         remaining=None if remaining is None else float(remaining), **data)
+
+    @staticmethod
+    def _check_stop(should_stop: Callable[[], bool] | None, what: str) -> None:
+        if should_stop is not None and should_stop():
+            raise CancelledError(f"{what} cancelled")
+
     # ------------------------------------------------------------------ world
     def ensure_world(self):
         """The simulated workcell, built on first use."""
@@ -99,10 +137,15 @@ class Assistant:
         return self.world
 
     def load_scene(self, name: str, seed: int | None = None) -> None:
-        from core.robot.scenes import make_scene
+        """Load a scene by name or from a YAML scene file (``seed`` moves a named scene's
+        objects; a file's stay where it puts them)."""
+        from core.assistant.scene_source import resolve_scene
         from core.robot.world import World
 
-        spec = make_scene(name, seed)
+        source = resolve_scene(name)
+        spec = source.spec(seed)
+        for note in source.warnings:
+            self.emit("info", f"scene file: {note}", warning=note)
         if self.world is not None:
             self.world.close()
         self.world = World(seed=0 if seed is None else seed)
@@ -122,6 +165,8 @@ class Assistant:
         """Perceive the scene in the current mode and emit an ``observation`` event."""
         from core.perception import Perception
 
+        self.progress("perception", f"perceiving the scene ({self.perception_mode})...",
+                      phase="start")
         if self.perception_mode == "manual":
             if not self.scene_file:
                 raise ValueError("manual perception needs a scene file: /perception manual FILE")
@@ -129,6 +174,7 @@ class Assistant:
         else:
             world = self.ensure_world()
             obs = Perception(mode=self.perception_mode, cameras=self.cameras).observe(world=world)
+        self.progress("perception", "perceived", phase="end", fraction=1.0)
         self.last_observation = obs
         self.emit("observation", "I see " + (", ".join(
             f"`{o.label}`" for o in obs.objects) or "no objects") + f" ({self.perception_mode}).",
@@ -153,14 +199,27 @@ class Assistant:
                 self._answer(line, should_stop)
             else:
                 self.command(line, should_stop)
+        except PreconditionError as exc:  # said plainly, with what to do: not an internal error
+            self._refuse(exc.check, str(exc))
+        except CancelledError as exc:
+            self.emit("info", f"{exc}; nothing else was changed", cancelled=True)
         except Exception as exc:  # every failure becomes an error event, nothing is lost
             self.emit("error", f"{type(exc).__name__}: {exc}", reason=str(exc),
                       type=type(exc).__name__)
         return self.events[start:]
 
+    def _refuse(self, check: Check, message: str) -> None:
+        """A command that cannot start: a failed outcome that says why and what to do."""
+        self.emit("outcome", message, success=False, executed=False,
+                  reason="; ".join(check.problems), precondition=check.to_dict(), checks={})
+
     def decide(self, command: str, observation: Observation | None = None) -> Decision:
         obs = observation if observation is not None else self.observe()
-        d = decide(command, obs, self.library, self.reasoner)
+        self.progress("deciding", "choosing a skill...", phase="start")
+        try:
+            d = decide(command, obs, self.library, self.reasoner)
+        finally:
+            self.progress("deciding", "decided", phase="end", fraction=1.0)
         self.last_decision = d
         data = d.to_dict()
         self.emit("decision", d.message, **data)
@@ -176,18 +235,34 @@ class Assistant:
         elif d.decision == "clarify":
             self.emit("clarify", d.message, question=d.message)
         elif d.decision == "request_demo":
+            check = check_teaching(command, self.last_observation, self.scene_name)
+            if not check.ok:  # say what is missing before any demonstration screen opens
+                first = d.message.split(". ")[0].rstrip(".")
+                self._refuse(check, check.message(f"{first}, and I **can't learn it here**"))
+                return d
             self.pending, self.pending_command = d, command
             self.emit("demo_request", d.message, missing=d.missing, message=d.message,
                       command=command)
         elif d.decision == "compose":
+            self._require(d.composed, d.bindings)
             self.library.add(d.composed, overwrite=True)
             self.emit("skill_added", f"added composed skill **{d.composed.name}**",
                       skill=d.composed.name, schema=d.composed.schema.to_dict(),
                       parents=d.composed.provenance.get("parents", []))
             self.execute(d.composed, d.bindings, should_stop)
         else:
-            self.execute(self.library.load(d.skill), d.bindings, should_stop)
+            skill = self.library.load(d.skill)
+            self._require(skill, d.bindings)
+            self.execute(skill, d.bindings, should_stop)
         return d
+
+    def _require(self, skill: Skill, bindings: dict[str, str]) -> None:
+        """Raise :class:`PreconditionError` unless ``skill`` can start with ``bindings`` in the
+        last observation."""
+        obs = self.last_observation or self.observe()
+        check = check_execution(skill.schema, bindings, obs, self.scene_name)
+        if not check.ok:
+            raise PreconditionError(check, "**not started**")
 
     def _answer(self, line: str, should_stop) -> None:
         request, command = self.pending, self.pending_command
@@ -201,7 +276,7 @@ class Assistant:
             self.command(line, should_stop)
             return
         self.pending = self.pending_command = None
-        self.teach_scripted(request.missing or "", command or "")
+        self.teach_scripted(request.missing or "", command or "", should_stop=should_stop)
         self.emit("info", f"retrying: {command}", command=command)
         self.command(command, should_stop)
 
@@ -215,31 +290,71 @@ class Assistant:
                              "teach it by teleoperation in the app")
         task, roles = SCRIPTED_TASKS[missing]
         obs = self.last_observation or self.observe()
+        check = check_teaching(command, obs, self.scene_name)
+        if not check.ok:
+            raise PreconditionError(check, "**can't learn it here**")
         p = parse_command(command, obs.labels())
         labels = [m.candidates[0] for m in p.mentions if m.candidates]
         if len(labels) < len(roles):
-            raise ValueError(f"to demonstrate {missing} I need {len(roles)} objects named in the "
-                             f"command; found {labels or 'none'}")
+            raise PreconditionError(Check(
+                [f"to demonstrate {missing} I need {len(roles)} objects named in the command; "
+                 f"found {', '.join(labels) or 'none'}"],
+                [f"name the {' and the '.join(roles)} in the command"]), "**can't learn it here**")
         return task, dict(zip(roles, labels, strict=False))
 
-    def teach_scripted(self, missing: str, command: str, n: int = 4) -> Skill:
-        """Record ``n`` scripted demonstrations of the missing capability and learn the skill."""
+    def teach_scripted(self, missing: str, command: str, n: int = 4,
+                       should_stop: Callable[[], bool] | None = None) -> Skill:
+        """Record ``n`` scripted demonstrations of the missing capability and learn the skill.
+
+        Emits ``progress`` (task ``demonstrations``: the fraction over all demos, estimated
+        within each from the simulated time, and the wall time left) and a ``demo_recorded``
+        per demonstration as it finishes; ``should_stop`` cancels between simulation steps.
+        """
         from core.robot.demonstrator import demonstration_set
 
         task, objects = self.scripted_roles(missing, command)
         self.emit("info", f"recording {n} scripted demonstrations of **{task}** "
                   f"({', '.join(f'{k}={v}' for k, v in objects.items())})", task=task, n=n)
-        recs = []
+        recs: list = []
+        spent: list[float] = []
+        t0 = time.perf_counter()
+        self.progress("demonstrations", f"demonstration 1/{n}...", phase="start", fraction=0.0,
+                      index=1, of=n)
+
+        def progress(i: int, seconds: float, rec) -> None:
+            self._check_stop(should_stop, "demonstrations")
+            if rec is not None:
+                spent.append(seconds)
+                recs.append(rec)
+                self.emit("demo_recorded", f"demonstration {i + 1}/{n} recorded "
+                          f"({rec.duration:.1f} s)", index=i + 1, of=n, duration=rec.duration)
+                within = 1.0
+            else:
+                typical = float(np.mean(spent)) if spent else TYPICAL_DEMO_SECONDS
+                within = min(0.95, seconds / typical)
+            f = (i + within) / n
+            left = _remaining(t0, f)
+            self.progress("demonstrations", f"demonstration {min(i + 1 + (rec is not None), n)}"
+                          f"/{n}: {100 * f:.0f}% of all{_left(left)}", fraction=f,
+                          remaining=left, index=i + 1, of=n, within=within)
+
         seed = int(self._rng.integers(1_000_000))
-        for i, rec in enumerate(demonstration_set(task, n=n, seed=seed, **objects)):
-            recs.append(rec)
-            self.emit("demo_recorded", f"demonstration {i + 1}/{n} recorded "
-                      f"({rec.duration:.1f} s)", index=i + 1, of=n, duration=rec.duration)
+        try:
+            demonstration_set(task, n=n, seed=seed, progress=progress, **objects)
+        finally:
+            self.progress("demonstrations", f"{len(recs)} of {n} demonstrations recorded",
+                          phase="end", fraction=len(recs) / n)
+        self._check_stop(should_stop, "teaching")
         return self.learn(recs, name_hint=missing or None)
 
     def learn(self, recordings, name_hint: str | None = None) -> Skill:
-        return learn_skill(recordings, self.library, self.reasoner, name_hint=name_hint,
-                           scene=self.scene_name, emit=self._emit_event)
+        self.progress("training", f"training a skill on {len(recordings)} demonstrations...",
+                      phase="start")
+        try:
+            return learn_skill(recordings, self.library, self.reasoner, name_hint=name_hint,
+                               scene=self.scene_name, emit=self._emit_event)
+        finally:
+            self.progress("training", "trained", phase="end", fraction=1.0)
 
     # ------------------------------------------------------------------ execution
     def trajectory(self, skill: Skill, bindings: dict[str, str], observation: Observation,
@@ -264,15 +379,17 @@ class Assistant:
                   objects=[{"label": o.label, "position": o.position.round(4).tolist()}
                            for o in obs.objects])
         last = [0.0]
+        t0 = time.perf_counter()
 
         def progress(f: float) -> None:  # called from the control loop: report the TCP too
             if f - last[0] >= 0.02 or f >= 1.0:
                 last[0] = f
                 tcp = world.arm.tcp_pose()[0]
-                self.emit("execution", f"{skill.name}: {100 * f:.0f}%", skill=skill.name,
-                          phase="progress", fraction=float(f), tcp=np.round(tcp, 4).tolist())
+                left = _remaining(t0, f)
+                self.emit("execution", f"{skill.name}: {100 * f:.0f}%{_left(left)}",
+                          skill=skill.name, phase="progress", fraction=float(f),
+                          remaining=left, tcp=np.round(tcp, 4).tolist())
 
-        t0 = time.perf_counter()
         result = execute_trajectory(world, traj.phase * traj.duration, traj.position,
                                     traj.quaternion, traj.gripper, progress=progress,
                                     should_stop=should_stop)

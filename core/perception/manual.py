@@ -8,6 +8,7 @@ the catalogue's. Errors name the file, the entry and the field.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +17,42 @@ import yaml
 from core.objects import model_for
 from core.perception.types import DetectedObject
 
-__all__ = ["SceneFileError", "load_scene_file", "objects_from_dicts"]
+__all__ = ["QUATERNION_TOLERANCE", "SceneFileError", "SceneFileWarning", "load_scene_file",
+           "normalize_quaternion", "objects_from_dicts"]
+
+QUATERNION_TOLERANCE = 1e-2
+"""A quaternion whose norm is within this of 1 is normalised (with a warning), as when a person
+types four rounded numbers (``[0, 0, 0.38, 0.92]`` has norm 0.995); others are refused."""
+
+
+SILENT_NORM_ERROR = 1e-3
+"""Below this norm error (four typed decimals) a quaternion is normalised without a warning."""
 
 
 class SceneFileError(ValueError):
     """A scene description is malformed; the message names the entry and the field."""
+
+
+class SceneFileWarning(UserWarning):
+    """A scene description was accepted after a small repair (a quaternion normalised)."""
+
+
+def normalize_quaternion(q, where: str = "quaternion",
+                         tolerance: float = QUATERNION_TOLERANCE) -> np.ndarray:
+    """``q`` (4,) ``[x, y, z, w]`` scaled to unit norm.
+
+    A norm off 1 by at most ``tolerance`` is normalised and a :class:`SceneFileWarning` names
+    ``where``; a larger error raises :class:`SceneFileError` (it is not a rounding).
+    """
+    q = np.asarray(q, dtype=float).reshape(4)
+    norm = float(np.linalg.norm(q))
+    if not np.isfinite(norm) or abs(norm - 1.0) > tolerance:
+        raise SceneFileError(f"{where}: field 'quaternion' must have unit norm (within "
+                             f"{tolerance:g}), got {q.tolist()} (norm {norm:.4f})")
+    if abs(norm - 1.0) > SILENT_NORM_ERROR:
+        warnings.warn(f"{where}: quaternion {q.tolist()} has norm {norm:.4f}; normalised",
+                      SceneFileWarning, stacklevel=2)
+    return q / norm
 
 
 def _vector(entry: dict, key: str, n: int, where: str, default=None) -> np.ndarray:
@@ -78,9 +110,7 @@ def objects_from_dicts(
         seen.add(label)
         position = _vector(entry, "position", 3, at)
         quaternion = _vector(entry, "quaternion", 4, at, default=(0.0, 0.0, 0.0, 1.0))
-        if abs(np.linalg.norm(quaternion) - 1.0) > 1e-3:
-            raise SceneFileError(f"{at}: field 'quaternion' must have unit norm, got "
-                                 f"{quaternion.tolist()}")
+        quaternion = normalize_quaternion(quaternion, at)
         size = _vector(entry, "size", 3, at, default=model.size)
         if np.any(size <= 0):
             raise SceneFileError(f"{at}: field 'size' must be positive, got {size.tolist()}")

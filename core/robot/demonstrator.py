@@ -459,8 +459,13 @@ def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
     return person.finish(save_to, meta)
 
 
+PROGRESS_EVERY = 0.1
+"""Simulated seconds between two ``progress`` calls of :func:`demonstration_set`."""
+
+
 def demonstration_set(task: str, n: int = 4, seed: int = 0,
                       directory: str | os.PathLike | None = None,
+                      progress: Callable[[int, float, Recording | None], None] | None = None,
                       **objects: str) -> list[Recording]:
     """``n`` demonstrations of ``task``, each in a fresh world with newly randomised object poses.
 
@@ -474,6 +479,11 @@ def demonstration_set(task: str, n: int = 4, seed: int = 0,
         Demo ``i`` uses scene seed ``seed + i`` and a motion rng seeded the same way.
     directory : path, optional
         Each recording is saved there as ``<task>_<i>.npz`` before the next one starts.
+    progress : callable, optional
+        ``progress(i, seconds, recording)``: while demonstration ``i`` (0-based) runs, every
+        :data:`PROGRESS_EVERY` simulated seconds with the simulated ``seconds`` so far (set-up
+        included) and ``recording`` None; once when it is done, with its recording. An exception
+        it raises stops the set (e.g. to cancel); the world is closed.
     **objects : str
         Role -> object label.
 
@@ -483,13 +493,27 @@ def demonstration_set(task: str, n: int = 4, seed: int = 0,
     """
     scene_name, _roles = TASKS[task]
     out = []
+    every = max(1, round(PROGRESS_EVERY / DT))
     for i in range(n):
         spec = make_scene(scene_name, seed=seed + i, **objects)
         with World(seed=seed + i) as world:
             world.load_scene(spec)
+            t0 = world.time
+            if progress is not None:
+                steps = [0]
+
+                def tick(w: World, i: int = i, steps: list = steps, t0: float = t0) -> None:
+                    steps[0] += 1
+                    if steps[0] % every == 0:
+                        progress(i, w.time - t0, None)
+
+                world.add_pre_step(tick)
             path = None if directory is None else Path(directory) / f"{task}_{i}.npz"
             rec = scripted_demo(world, task, rng=np.random.default_rng(10_000 + seed + i),
                                 save_to=path, **objects)
+            seconds = world.time - t0
         out.append(rec)
+        if progress is not None:
+            progress(i, seconds, rec)
     return out
 

@@ -21,7 +21,8 @@ import numpy as np
 
 from core.objects import model_for
 
-__all__ = ["SCENES", "ObjectPlacement", "SceneSpec", "make_scene", "scene_from_objects"]
+__all__ = ["SCENES", "ObjectPlacement", "SceneSpec", "UnknownSceneError", "check_scene_name",
+           "make_scene", "scene_from_objects", "scene_names", "scenes_with", "scenes_help"]
 
 _MARGIN = 0.02
 
@@ -129,6 +130,46 @@ SCENES: dict[str, str] = {name: v["doc"] for name, v in {**_LAYOUTS, **_TASKS}.i
 DEFAULT_PARTICLES = 10
 
 
+class UnknownSceneError(KeyError, ValueError):
+    """A scene name that is not one of :data:`SCENES`; ``str()`` lists the known ones."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+def scene_names() -> list[str]:
+    """The scene names, workcell layouts first (``tabletop``, ``ring_station``), then tasks."""
+    return list(SCENES)
+
+
+def scenes_help() -> str:
+    """One line per scene: ``name  description`` (for ``--help`` and error messages)."""
+    width = max(len(n) for n in SCENES)
+    return "\n".join(f"{n.ljust(width)}  {doc}" for n, doc in SCENES.items())
+
+
+def check_scene_name(name: str) -> str:
+    """``name`` if it names a scene, else :class:`UnknownSceneError` listing the known ones."""
+    if name not in SCENES:
+        raise UnknownSceneError(f"unknown scene {name!r}; known scenes: {', '.join(SCENES)} "
+                                "(or a scene YAML file)")
+    return name
+
+
+def scenes_with(labels) -> list[str]:
+    """The scenes whose nominal layout holds every label of ``labels`` (base labels match
+    instance-suffixed ones), workcell layouts first."""
+    from core.objects import base_label
+
+    want = {base_label(str(x)) for x in labels}
+    out = []
+    for name in SCENES:
+        have = {base_label(label) for label in make_scene(name).labels()}
+        if want <= have:
+            out.append(name)
+    return out
+
+
 def _footprint(label: str) -> float:
     w, d, _ = model_for(label).size
     return 0.5 * float(np.hypot(w, d)) + _MARGIN
@@ -187,7 +228,7 @@ def make_scene(name: str, seed: int | None = None, **overrides) -> SceneSpec:
             if role == "source":
                 sources.add(label)
     else:
-        raise KeyError(f"unknown scene {name!r}; known: {', '.join(SCENES)}")
+        check_scene_name(name)
     pinned = {k: overrides.pop(k) for k in list(overrides) if k in regions}
     if overrides:
         raise TypeError(f"scene {name!r}: unexpected arguments {sorted(overrides)}")
@@ -202,11 +243,18 @@ def make_scene(name: str, seed: int | None = None, **overrides) -> SceneSpec:
 def scene_from_objects(objs: list[dict], name: str = "custom") -> SceneSpec:
     """A scene from a YAML scene file's ``objects`` list (``label``, ``position``, ``quaternion``).
 
-    Objects are assumed upright: the yaw is taken from the quaternion's rotation about z.
+    Objects are assumed upright: the yaw is taken from the quaternion's rotation about z (the
+    quaternion is scaled to unit norm first; validate files with
+    :func:`core.perception.manual.load_scene_file`, which refuses a norm that is not a rounding).
     """
     out = []
     for o in objs:
-        x, y, z, w = np.asarray(o.get("quaternion", (0, 0, 0, 1)), dtype=float)
+        q = np.asarray(o.get("quaternion", (0, 0, 0, 1)), dtype=float).reshape(4)
+        norm = float(np.linalg.norm(q))
+        if not np.isfinite(norm) or norm < 1e-9:
+            raise ValueError(f"object {o.get('label')!r}: quaternion {q.tolist()} has no "
+                             "direction")
+        x, y, z, w = q / norm
         yaw = float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
         out.append(ObjectPlacement(str(o["label"]), np.asarray(o["position"], float), yaw,
                                    int(o.get("particles", 0))))
