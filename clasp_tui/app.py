@@ -22,10 +22,27 @@ from textual.widgets import Input
 from clasp_tui.adapters import compat_from_decision, compat_from_parts
 from clasp_tui.messages import CoreEvent, JobDone
 from core.assistant.events import Event
-from core.assistant.session import Assistant
+from core.assistant.preconditions import PreconditionError
+from core.assistant.session import Assistant, CancelledError
 from skill_library.library import SkillLibrary
 
-__all__ = ["AppConfig", "ClaspApp", "make_app", "run_app"]
+__all__ = ["AppConfig", "ClaspApp", "make_app", "run_app", "short_path"]
+
+PATH_WIDTH = 40
+"""Longer library paths are shown as ``first/…/parent/name`` in the status bar."""
+
+
+def short_path(path: str | Path, width: int = PATH_WIDTH) -> str:
+    """``path`` with the home directory as ``~``, elided in the middle beyond ``width``."""
+    p = Path(path).expanduser()
+    try:
+        text = "~/" + str(p.relative_to(Path.home()))
+    except ValueError:
+        text = str(p)
+    parts = Path(text).parts
+    if len(text) > width and len(parts) > 3:
+        text = str(Path(parts[0], "…", *parts[-2:]))
+    return text
 
 Job = Callable[[Callable[[], bool]], object]
 """A core job: called with ``should_stop`` in a worker thread; its return value is reported."""
@@ -76,6 +93,8 @@ class ClaspApp(App):
         self.busy = False
         self.job_name = ""
         self.last_objects: list[dict] = []
+        self.activity: dict[str, str] = {}
+        """Long work in progress, by task (from ``progress`` events): what the status shows."""
         self._stop = threading.Event()
         self._callbacks: dict[str, Callable[[JobDone], None] | None] = {}
 
@@ -108,7 +127,9 @@ class ClaspApp(App):
         for mode in ("truth", "vision"):
             yield SystemCommand(f"Perception: {mode}", f"Take object poses from {mode}",
                                 lambda m=mode: self.submit(f"/perception {m}"))
-        for scene in ("tabletop", "ring_station"):
+        from core.robot.scenes import SCENES
+
+        for scene in SCENES:
             yield SystemCommand(f"Scene: {scene}", f"Load the {scene} workcell",
                                 lambda s=scene: self.submit(f"/scene {s}"))
 
@@ -133,6 +154,14 @@ class ClaspApp(App):
     def _worker(self, name: str, job: Job) -> None:
         try:
             result = job(self._stop.is_set)
+        except PreconditionError as exc:  # said plainly, with what to do
+            self.assistant.refuse(exc.check, str(exc))
+            self.post_message(JobDone(name, error=str(exc), cancelled=self._stop.is_set()))
+            return
+        except CancelledError as exc:
+            self._emit(Event("info", f"{exc}; nothing else was changed", {"cancelled": True}))
+            self.post_message(JobDone(name, error=str(exc), cancelled=True))
+            return
         except Exception as exc:  # a failing job is an error event, never a crash
             self._emit(Event("error", f"{type(exc).__name__}: {exc}",
                              {"reason": str(exc), "type": type(exc).__name__}))
@@ -142,6 +171,8 @@ class ClaspApp(App):
 
     def on_job_done(self, message: JobDone) -> None:
         self.busy, self.job_name = False, ""
+        for task in [t for t in self.activity if t != "reasoner"]:
+            del self.activity[task]  # a job's own progress ends with it
         callback = self._callbacks.pop(message.name, None)
         if message.cancelled:
             self.notify(f"{message.name} cancelled")
@@ -153,6 +184,13 @@ class ClaspApp(App):
         ev = message.event
         if ev.kind == "observation":
             self.last_objects = list(ev.data.get("objects", []))
+        if ev.kind == "progress":
+            task = str(ev.data.get("task", ""))
+            if ev.data.get("phase") == "end":
+                self.activity.pop(task, None)
+            else:
+                self.activity[task] = ev.message.replace("**", "")
+            self._refresh_status()
         if ev.kind == "error":
             self.notify(ev.message, title="error", severity="error", timeout=8)
         elif ev.kind == "compatibility":
@@ -270,8 +308,13 @@ class ClaspApp(App):
         a = self.assistant
         lib = a.library
         state = f"busy: {self.job_name}" if self.busy else "idle"
-        return (f"scene {a.scene_name} │ perception {a.perception_mode} │ reasoner "
-                f"{getattr(a.reasoner, 'name', '?')} │ library {lib.root.name} "
+        doing = [m for t, m in self.activity.items() if t != "execution"]
+        if doing:
+            state += " · " + " · ".join(doing)
+        scene = Path(a.scene_name).name if a.scene_name.endswith((".yaml", ".yml")) \
+            else a.scene_name
+        return (f"scene {scene} │ perception {a.perception_mode} │ reasoner "
+                f"{getattr(a.reasoner, 'name', '?')} │ library {short_path(lib.root)} "
                 f"({len(lib)} skills) │ {state}")
 
 

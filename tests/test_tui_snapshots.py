@@ -7,6 +7,7 @@ Update with ``pytest tests/test_tui_snapshots.py --snapshot-update`` and look at
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from test_tui_support import (
     library_with,
     synthetic_skill,
@@ -26,6 +27,13 @@ from core.assistant.events import Event
 SIZE = (120, 40)
 
 
+@pytest.fixture(autouse=True)
+def _home(tmp_path, monkeypatch):
+    """The status bar shows the library path with the home directory as ``~``: with HOME at the
+    test's directory it reads ``~/lib`` in every run."""
+    monkeypatch.setenv("HOME", str(tmp_path))
+
+
 def _app(tmp_path, names=("pick_and_place", "place_fruit")):
     return make_app(AppConfig(library=library_with(tmp_path / "lib", names=names),
                               cursor_blink=False))
@@ -40,16 +48,20 @@ FLOW = [
     ("skill_trained", "trained **insert** on 4 demonstrations in 0.89 s (frames: ring, "
                       "station)", {}),
     ("skill_added", "added **insert** to the library", {}),
-    ("decision", "No single skill fits; composing pick_and_place.pick + insert.station.",
+    ("decision", "No single skill fits; composing pick_and_place.pick + insert.station "
+                 "(compatible: regions a 0.00..0.48, b 0.52..1.00; worst margin 0.0031).",
      {"decision": "compose"}),
     ("compatibility", "compatibility of pick_and_place.pick + insert.station: **holds**. "
                       "regions a 0.00..0.48, b 0.52..1.00; worst margin 0.0031", {}),
     ("execution", "executing **grasp_and_insert** (25.9 s)", {"phase": "start", "fraction": 0,
                                                            "skill": "grasp_and_insert"}),
     ("execution", "grasp_and_insert: 60%", {"phase": "progress", "fraction": 0.6,
-                                            "skill": "grasp_and_insert"}),
+                                            "skill": "grasp_and_insert", "remaining": 9.6}),
     ("outcome", "**succeeded**: bearing_ring: axis offset 0.67 mm (clearance 1.0 mm)", {}),
     ("clarify", "Which apple do you mean: `apple` or `apple_2`?", {}),
+    ("outcome", "**not started**: the `bearing_ring` is already seated on the "
+                "`measurement_station` (the command's goal already holds). You could reload the "
+                "layout with `/scene ring_station`.", {"success": False, "executed": False}),
     ("error", "ValueError: usage: /scene NAME [--seed N]", {}),
 ]
 """Every event kind the chat renders (fixed text: the core's wording may change freely)."""
@@ -146,3 +158,61 @@ def test_review_screen(snap_compare, tmp_path):
 
     assert snap_compare(_app(tmp_path, names=("pick_and_place",)), terminal_size=SIZE,
                         run_before=run_before)
+
+
+def test_chat_screen_while_the_arm_moves(snap_compare, tmp_path):
+    """An execution under way: the arm's top and side views with their legend, the bar with
+    the percentage and the time left; then a scripted-demonstration progress line replaces it
+    in the status bar (what runs in the background is named there)."""
+    plan = [[0.30 + 0.006 * i, -0.20 + 0.009 * i, 0.40 - 0.008 * np.sin(i / 12)]
+            for i in range(40)]
+    objects = [{"label": "apple", "position": [0.45, -0.12, 0.04]},
+               {"label": "plate", "position": [0.55, 0.15, 0.01]}]
+
+    async def run_before(pilot):
+        await pilot.pause(0.2)
+        app = pilot.app
+        app.chat.log_widget.add("you", "put the apple on the plate")
+        app._emit(Event("decision", "Using **pick_and_place** with object = apple, target = "
+                        "plate.", {"decision": "match"}))
+        app._emit(Event("execution", "executing **pick_and_place** (18.4 s)",
+                        {"skill": "pick_and_place", "phase": "start", "fraction": 0.0,
+                         "path": plan, "objects": objects}))
+        for k in range(1, 5):
+            app._emit(Event("execution", f"pick_and_place: {10 * k}%", {
+                "skill": "pick_and_place", "phase": "progress", "fraction": 0.1 * k,
+                "remaining": 12.0 - 2 * k, "tcp": plan[6 * k]}))
+        app.busy, app.job_name = True, "command"
+        app._emit(Event("progress", "loading reasoner...", {"task": "reasoner",
+                                                            "phase": "start"}))
+        await pilot.pause(0.3)
+        app.clear_notifications()
+
+    assert snap_compare(_app(tmp_path), terminal_size=SIZE, run_before=run_before)
+
+
+def test_library_screen_with_long_rows(snap_compare, tmp_path):
+    """Many skills with long schemas: the table is as tall as its rows, the schema and
+    provenance wrap instead of being cut, and the detail pane sits right below the table."""
+    from skill_library.library import SkillLibrary
+    from skill_library.skill import Skill
+
+    lib = SkillLibrary.init(tmp_path / "lib", empty=True)
+    base = synthetic_skill()
+    long = ("Pick up the potted meat can, carry it above the cracker box, tilt it to pour its "
+            "contents into the cracker box, and set it back upright where it was.")
+    for name in ("pick_and_place", "pick_and_pour_into_the_cracker_box", "place_fruit"):
+        schema = base.schema.from_dict({**base.schema.to_dict(), "skill_name": name,
+                                        "explanation": long if "pour" in name
+                                        else base.schema.explanation})
+        lib.add(Skill(name, base.model, schema, base.recordings,
+                      {**base.provenance, "scene": "a scene with a long name for the test"}))
+
+    async def run_before(pilot):
+        await pilot.press("f2")
+        await pilot.pause(0.2)
+        await wait_rows(pilot, 3)
+        await wait_detail(pilot, "pick_and_place: Pick up")
+
+    app = make_app(AppConfig(library=lib, cursor_blink=False))
+    assert snap_compare(app, terminal_size=SIZE, run_before=run_before)

@@ -11,12 +11,12 @@ from textual.containers import Horizontal
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Input, ProgressBar, RichLog, Static
 
-from clasp_tui.plots import execution_specs
+from clasp_tui.plots import DEMO_COLORS, execution_specs, marker_letters
 from clasp_tui.widgets.history import HistoryInput
 from clasp_tui.widgets.plot import PlotView
 from core.assistant.events import Event
 
-__all__ = ["KIND_STYLE", "WELCOME", "ChatScreen", "EventLog"]
+__all__ = ["KIND_STYLE", "NOT_LOGGED", "WELCOME", "ChatScreen", "EventLog", "arm_legend"]
 
 KIND_STYLE = {
     "you": ("you", "bold cyan"),
@@ -44,6 +44,24 @@ WELCOME = ("Hello! Tell me what to do with the objects on the table, type **teac
 
 SAID_BY_NEXT_EVENT = ("request_demo", "reply", "clarify")
 """Decisions whose message the very next event (demo_request, reply, clarify) repeats."""
+NOT_LOGGED = ("progress", "compatibility")
+"""Kinds shown elsewhere: progress in the bar and the status line; a composition's
+compatibility in its decision's line (F3 plots it)."""
+
+
+def arm_legend(objects: list[dict]) -> Text:
+    """The key of the arm plots: each object's letter, the TCP, the plan and the executed path."""
+    out = Text()
+    for label, ch in marker_letters([o["label"] for o in objects]).items():
+        out.append(ch, style="bold green")
+        out.append(f" {label}  ")
+    out.append("@", style="bold yellow")
+    out.append(" TCP  ")
+    out.append("──", style=DEMO_COLORS[0])
+    out.append(" plan  ")
+    out.append("──", style="bold yellow")
+    out.append(" executed")
+    return out
 
 
 class EventLog(RichLog):
@@ -55,7 +73,8 @@ class EventLog(RichLog):
 
     def add(self, kind: str, message: str) -> None:
         label, style = KIND_STYLE.get(kind, (kind, ""))
-        if kind == "outcome" and "failed" in message:
+        if kind == "outcome" and ("failed" in message or "not started" in message
+                                  or "can't" in message):
             style = "bold red"
         row = Table.grid(padding=(0, 1), expand=True)
         row.add_column(width=11, no_wrap=True)
@@ -79,9 +98,11 @@ class ChatScreen(Screen):
         with Horizontal(id="arm-view"):
             yield PlotView(id="arm-top")
             yield PlotView(id="arm-side")
+        yield Static("", id="arm-legend", classes="hint")
         with Horizontal(id="progress-row"):
             yield Static("", id="progress-label")
             yield ProgressBar(total=100, show_eta=False, id="progress")
+            yield Static("", id="progress-left")
         yield HistoryInput(placeholder="Tell the robot what to do (e.g. put the apple on the "
                            "plate), or /help", id="command")
         yield Static("", id="status")
@@ -89,7 +110,7 @@ class ChatScreen(Screen):
 
     def on_mount(self) -> None:
         self.query_one("#progress-row").display = False
-        self.query_one("#arm-view").display = False
+        self._arm_view(False)
         self._plan: np.ndarray | None = None
         self._trail: list = []
         self._arm_objects: list[dict] = []
@@ -115,9 +136,13 @@ class ChatScreen(Screen):
         box.remember(line)
         box.value = ""
         if line.strip():
-            self.query_one("#arm-view").display = False
+            self._arm_view(False)
             self.log_widget.add("you", line)
             self.app.submit(line)
+
+    def _arm_view(self, show: bool) -> None:
+        self.query_one("#arm-view").display = show
+        self.query_one("#arm-legend").display = show
 
     def _watch_arm(self, data: dict) -> None:
         """Live top and side views of the arm's TCP during an execution (when reported)."""
@@ -127,7 +152,8 @@ class ChatScreen(Screen):
             self._plan = np.asarray(data["path"], dtype=float).reshape(-1, 3)
             self._arm_objects = list(data.get("objects", []))
             self._trail = []
-            self.query_one("#arm-view").display = True
+            self.query_one("#arm-legend", Static).update(arm_legend(self._arm_objects))
+            self._arm_view(True)
         elif self._plan is None:
             return
         if data.get("tcp") is not None:
@@ -140,21 +166,44 @@ class ChatScreen(Screen):
         if data.get("phase") == "end":
             self._plan = None
 
+    def _bar(self, label: str | None, fraction: float | None, remaining: float | None,
+             show: bool = True) -> None:
+        """The progress row: what runs, how far (an indeterminate bar when unknown), time left."""
+        row, bar = self.query_one("#progress-row"), self.query_one(ProgressBar)
+        row.display = show
+        if not show:
+            return
+        if label is not None:
+            self.query_one("#progress-label", Static).update(label)
+        if fraction is None:
+            bar.update(total=None)
+        else:
+            bar.update(total=100, progress=100.0 * float(fraction))
+        self.query_one("#progress-left", Static).update(
+            "" if remaining is None else f"about {float(remaining):.0f} s left")
+
     def show_event(self, ev: Event) -> None:
-        """Render one assistant event (execution progress drives the bar instead of the log)."""
+        """Render one assistant event (progress drives the bar instead of the log)."""
+        phase = ev.data.get("phase")
         if ev.kind == "execution":
-            row, bar = self.query_one("#progress-row"), self.query_one(ProgressBar)
-            phase = ev.data.get("phase")
+            self._executing = phase != "end"
             self._watch_arm(ev.data)
-            if phase == "start":
-                row.display = True
-                self.query_one("#progress-label", Static).update(
-                    f"executing {ev.data.get('skill', '')}")
-            bar.update(progress=100.0 * float(ev.data.get("fraction", 0.0)))
-            if phase == "end":
-                row.display = False
+            label = f"executing {ev.data.get('skill', '')}" if phase == "start" else None
+            self._bar(label, float(ev.data.get("fraction", 0.0)), ev.data.get("remaining"),
+                      show=phase != "end")
             if phase == "progress":
                 return
+        if ev.kind == "progress":
+            if getattr(self, "_executing", False):
+                return  # the bar follows the arm; other work is named in the status bar
+            message = ev.message.replace("**", "")
+            label = message.split(":")[0].rstrip(".") if ev.data.get("task") == \
+                "demonstrations" else message
+            self._bar(label, ev.data.get("fraction"), ev.data.get("remaining"),
+                      show=phase != "end")
+            return
+        if ev.kind in NOT_LOGGED:
+            return
         if ev.kind == "decision" and ev.data.get("decision") in SAID_BY_NEXT_EVENT:
             return
         self.log_widget.add(ev.kind, ev.message)

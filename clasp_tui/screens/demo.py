@@ -160,11 +160,30 @@ class DemoScreen(Screen):
 
     def show_event(self, ev: Event) -> None:
         """Core events while this screen is open: scripted demos and training progress."""
-        if ev.kind == "demo_recorded":
+        bar = self.query_one("#demo-bar", ProgressBar)
+        if ev.kind == "progress" and ev.data.get("task") == "demonstrations":
+            if ev.data.get("phase") == "end" or ev.data.get("fraction") is None:
+                return
+            n = int(ev.data.get("of") or self.n)
+            within = float(ev.data.get("within", 0.0))
+            left = ev.data.get("remaining")
+            i = int(ev.data.get("index", 1))
+            self.state = (f"scripted demonstration {i}/{n}: {100 * within:.0f}%"
+                          + ("" if left is None else f" · about {float(left):.0f} s left "
+                             "in all"))
+            bar.update(total=n, progress=n * float(ev.data["fraction"]))
+        elif ev.kind == "progress" and ev.data.get("task") == "training":
+            if ev.data.get("phase") != "start":
+                return
+            self.state = "training the skill..."
+            bar.update(total=None)
+        elif ev.kind == "demo_recorded":
             self.state = f"scripted demonstration {ev.data.get('index')}/{ev.data.get('of')} " \
                          "recorded"
             self.demo_paths.append(np.zeros((0, 3)))
-            self.query_one("#demo-bar", ProgressBar).update(progress=ev.data.get("index", 0))
+            bar.update(total=self.n, progress=ev.data.get("index", 0))
+        elif ev.kind == "outcome" and ev.data.get("executed") is False:
+            self.state = ev.message.replace("**", "").replace("`", "")
         elif ev.kind == "skill_trained":
             self.state = f"trained {ev.data.get('skill')} in {ev.data.get('seconds', 0):.1f} s"
         elif ev.kind == "error":
@@ -238,7 +257,8 @@ class DemoScreen(Screen):
         if self.app.assistant.pending is not None:
             take_pending(self.app.assistant)
         self._start_training(
-            lambda stop: self.app.assistant.teach_scripted(missing, command, n=self.n),
+            lambda stop: self.app.assistant.teach_scripted(missing, command, n=self.n,
+                                                           should_stop=stop),
             recorded=False)
 
     def _start_training(self, job, recorded: bool = True) -> None:
@@ -254,9 +274,16 @@ class DemoScreen(Screen):
         self.app.run_job("teach", job, self._trained)
 
     def _trained(self, done: JobDone) -> None:
+        if done.cancelled:
+            self.query_one("#demo-bar", ProgressBar).update(total=self.n, progress=0)
+            self.state = "cancelled: F6 records the scripted demonstrations again"
+            self._redraw()
+            return
         self.query_one("#demo-bar", ProgressBar).update(total=self.n, progress=self.n)
         if done.error or done.result is None:
-            self.state = f"training failed: {done.error}"
+            if not self.state.startswith(("I ", "can't", "not started")):
+                self.state = f"training failed: {done.error.replace('**', '')}" \
+                    if done.error else "training failed"
             self._redraw()
             return
         skill = done.result

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import ClassVar
 
 from rich.cells import cell_len
+from rich.text import Text
 from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
@@ -20,6 +21,30 @@ from clasp_tui.adapters import SkillRow, compat_from_skill, skill_rows
 __all__ = ["LibraryScreen", "RenameScreen"]
 
 COLUMNS = ("skill", "schema", "frames", "demos", "provenance")
+FLEXIBLE = (1, 4)
+"""Columns (schema, provenance) that wrap onto more lines when the row does not fit the screen;
+the others are as wide as their longest cell."""
+MIN_FLEX = 24
+"""Narrowest a wrapping column gets (cells)."""
+
+
+def column_widths(cells: list[tuple[str, ...]], width: int, padding: int = 1) -> list[int]:
+    """Each column as wide as its longest cell (header included) when the table fits in
+    ``width`` cells, else the wrapping columns share what the others leave, in proportion to
+    their content (at least :data:`MIN_FLEX` each)."""
+    natural = [max(cell_len(c[k]) for c in [COLUMNS, *cells]) for k in range(len(COLUMNS))]
+    room = width - 2 * padding * len(COLUMNS) - 2  # cell padding, the scrollbar
+    if sum(natural) <= room:
+        return natural
+    fixed = sum(w for k, w in enumerate(natural) if k not in FLEXIBLE)
+    left = max(room - fixed, MIN_FLEX * len(FLEXIBLE))
+    flex = sum(natural[k] for k in FLEXIBLE)
+    out = list(natural)
+    for k in FLEXIBLE:
+        out[k] = max(MIN_FLEX, min(natural[k], int(left * natural[k] / flex)))
+    widest = max(FLEXIBLE, key=lambda k: out[k])
+    out[widest] = max(MIN_FLEX, left - sum(out[k] for k in FLEXIBLE if k != widest))
+    return out
 
 
 class RenameScreen(ModalScreen[str | None]):
@@ -73,13 +98,16 @@ class LibraryScreen(Screen):
         self.reload()
         self.query_one(DataTable).focus()
 
-    def _set_columns(self, cells: list[tuple[str, ...]]) -> None:
-        """(Re)create the columns with widths measured here: the table's own measuring runs
-        on idle, and under load a screen was once drawn before it had run."""
+    def _set_columns(self, cells: list[tuple[str, ...]]) -> list[int]:
+        """(Re)create the columns with widths measured here (:func:`column_widths`): the
+        table's own measuring runs on idle, and under load a screen was once drawn before it
+        had run."""
         table = self.query_one(DataTable)
         table.clear(columns=True)
-        for k, col in enumerate(COLUMNS):
-            table.add_column(col, key=col, width=max(cell_len(c[k]) for c in [COLUMNS, *cells]))
+        widths = column_widths(cells, self.app.size.width, table.cell_padding)
+        for col, w in zip(COLUMNS, widths, strict=True):
+            table.add_column(col, key=col, width=w)
+        return widths
 
     @property
     def library(self):
@@ -109,11 +137,11 @@ class LibraryScreen(Screen):
 
     def on_library_screen_rows(self, message: Rows) -> None:
         table = self.query_one(DataTable)
-        cells = [(r.name, _cut(r.schema if not r.error else f"[broken] {r.error}", 38), r.frames,
-                  str(r.demos), _cut(r.provenance, 36)) for r in message.rows]
+        cells = [(r.name, _cut(r.schema if not r.error else f"[broken] {r.error}", 400),
+                  r.frames, str(r.demos), r.provenance) for r in message.rows]
         self._set_columns(cells)
         for r, row in zip(message.rows, cells, strict=True):
-            table.add_row(*row, key=r.name)
+            table.add_row(*(Text(c) for c in row), key=r.name, height=None)
         self.query_one("#detail", Static).update(
             f"{len(message.rows)} skills in {self.library.root}" if message.rows else
             f"no skills yet in {self.library.root}: type 'teach' in the chat to show one")

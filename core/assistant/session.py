@@ -200,7 +200,7 @@ class Assistant:
             else:
                 self.command(line, should_stop)
         except PreconditionError as exc:  # said plainly, with what to do: not an internal error
-            self._refuse(exc.check, str(exc))
+            self.refuse(exc.check, str(exc))
         except CancelledError as exc:
             self.emit("info", f"{exc}; nothing else was changed", cancelled=True)
         except Exception as exc:  # every failure becomes an error event, nothing is lost
@@ -208,7 +208,7 @@ class Assistant:
                       type=type(exc).__name__)
         return self.events[start:]
 
-    def _refuse(self, check: Check, message: str) -> None:
+    def refuse(self, check: Check, message: str) -> None:
         """A command that cannot start: a failed outcome that says why and what to do."""
         self.emit("outcome", message, success=False, executed=False,
                   reason="; ".join(check.problems), precondition=check.to_dict(), checks={})
@@ -238,7 +238,7 @@ class Assistant:
             check = check_teaching(command, self.last_observation, self.scene_name)
             if not check.ok:  # say what is missing before any demonstration screen opens
                 first = d.message.split(". ")[0].rstrip(".")
-                self._refuse(check, check.message(f"{first}, and I **can't learn it here**"))
+                self.refuse(check, check.message(f"{first}, and I **can't learn it here**"))
                 return d
             self.pending, self.pending_command = d, command
             self.emit("demo_request", d.message, missing=d.missing, message=d.message,
