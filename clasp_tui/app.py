@@ -159,7 +159,7 @@ class ClaspApp(App):
             self.post_message(JobDone(name, error=str(exc), cancelled=self._stop.is_set()))
             return
         except CancelledError as exc:
-            self._emit(Event("info", f"{exc}; nothing else was changed", {"cancelled": True}))
+            self.assistant.emit("info", f"{exc}; nothing else was changed", cancelled=True)
             self.post_message(JobDone(name, error=str(exc), cancelled=True))
             return
         except Exception as exc:  # a failing job is an error event, never a crash

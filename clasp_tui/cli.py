@@ -67,7 +67,13 @@ def _options(p: argparse.ArgumentParser, *, top: bool, scene: bool = True, world
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):
-    pass
+    """Keeps the epilog's scene table as written; descriptions are wrapped by :func:`_wrap`."""
+
+
+def _wrap(text: str) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.fill(par, 79) for par in text.split("\n"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,24 +81,28 @@ def build_parser() -> argparse.ArgumentParser:
         "\n  or a YAML scene file, e.g. examples/scenes/tabletop.yaml"
     p = argparse.ArgumentParser(
         prog="clasp", formatter_class=_Formatter,
-        description="CLASP: teach a robot skills from demonstrations and command it in plain "
-        "language. Without a sub-command, opens the terminal app.",
-        epilog=scenes + f"\n\nThe skill library: --library DIR, else ${LIBRARY_ENV}, else the "
-        "per-user data directory (shown in the app's status bar).\n"
-        "Each sub-command has its own --help.")
+        description=_wrap("CLASP: teach a robot skills from demonstrations and command it in "
+                          "plain language. Without a sub-command, opens the terminal app."),
+        epilog=scenes + "\n\n" + _wrap(f"The skill library: --library DIR, else ${LIBRARY_ENV}, "
+                                        "else the per-user data directory (on Linux "
+                                        "~/.local/share/clasp/library; the app's status bar "
+                                        "shows it). Each sub-command has its own --help."))
     p.add_argument("--version", action="version", version=f"clasp {__version__}")
     _options(p, top=True)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    r = sub.add_parser("run", help=SUBCOMMANDS["run"], description=SUBCOMMANDS["run"] +
-                       ". Exit status 0 only when every command ended without an error or a "
-                       "failed outcome, else 1; a summary line ends the output.",
+    r = sub.add_parser("run", help=SUBCOMMANDS["run"], description=_wrap(
+                       SUBCOMMANDS["run"] + ". Exit status 0 only when every command ended "
+                       "without an error or a failed outcome (a command refused by a "
+                       "precondition counts as failed), else 1; a summary line ends the "
+                       "output."),
                        formatter_class=_Formatter, epilog=scenes)
     r.add_argument("file", metavar="FILE", help="one chat line per line; # comments")
     _options(r, top=False, json_out=True)
 
-    d = sub.add_parser("decide", help=SUBCOMMANDS["decide"], description=SUBCOMMANDS["decide"] +
-                       " (the scene's objects as detected).", formatter_class=_Formatter,
+    d = sub.add_parser("decide", help=SUBCOMMANDS["decide"], description=_wrap(
+                       SUBCOMMANDS["decide"] + ", with the scene's objects as if detected; "
+                       "text for a terminal, or --json."), formatter_class=_Formatter,
                        epilog=scenes)
     d.add_argument("cmd", metavar="CMD", help="the command, quoted")
     _options(d, top=False, world=False, json_out=True)
@@ -169,9 +179,7 @@ def _resolve_scene(command: str | None, value: str | None):
         print(f"clasp{' ' + command if command else ''}: error: --scene: {exc}\n"
               "scenes:\n" + _scene_lines(), file=sys.stderr)
         raise SystemExit(2) from None
-    for note in src.warnings:
-        print(f"clasp: warning: {note}", file=sys.stderr)
-    return src
+    return src  # its warnings are told where the scene is used (decide, the chat, the run)
 
 
 def main(argv: list[str] | None = None) -> int:

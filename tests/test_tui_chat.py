@@ -50,19 +50,21 @@ def test_typed_command_events_reach_the_log_and_history_recalls(app):
     asyncio.run(run())
 
 
-def test_status_bar_follows_perception_and_library(app, tmp_path):
+def test_status_bar_follows_perception_and_library(app, tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))  # the library path is shown with ~ for home
+
     async def run():
         async with app.run_test(size=SIZE) as pilot:
             status = str(app.chat.query_one("#status").render())
             assert "scene tabletop" in status and "perception truth" in status
-            assert "reasoner embedded" in status and "library lib (" in status
+            assert "reasoner embedded" in status and "library ~/lib (2 skills)" in status
             await type_line(pilot, "/perception vision")
             await wait_idle(pilot, app)
             assert "perception vision" in str(app.chat.query_one("#status").render())
             await type_line(pilot, f"/library {tmp_path / 'other'}", keys=False)
             await wait_idle(pilot, app)
             status = str(app.chat.query_one("#status").render())
-            assert "library other (" in status and status.endswith("idle")
+            assert "library ~/other (2 skills)" in status and status.endswith("idle")
 
     asyncio.run(run())
 
@@ -151,6 +153,13 @@ def test_execution_events_drive_the_progress_bar_not_the_log(app):
             await pilot.pause(0.1)
             row = app.chat.query_one("#progress-row")
             assert row.display and app.chat.query_one(ProgressBar).progress == 40.0
+            assert str(app.chat.query_one("#progress-left").render()) == ""  # not yet known
+            app._emit(Event("execution", "insert: 50%, about 12 s left",
+                            {"skill": "insert", "phase": "progress", "fraction": 0.5,
+                             "remaining": 12.4}))
+            await pilot.pause(0.1)
+            assert app.chat.query_one(ProgressBar).progress == 50.0
+            assert str(app.chat.query_one("#progress-left").render()) == "about 12 s left"
             assert "executing insert" in str(app.chat.query_one("#progress-label").render())
             app._emit(Event("execution", "insert finished", {"skill": "insert", "phase": "end",
                                                              "fraction": 1.0}))

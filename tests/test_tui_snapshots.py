@@ -216,3 +216,27 @@ def test_library_screen_with_long_rows(snap_compare, tmp_path):
 
     app = make_app(AppConfig(library=lib, cursor_blink=False))
     assert snap_compare(app, terminal_size=SIZE, run_before=run_before)
+
+
+def test_demonstration_screen_during_scripted_demonstrations(snap_compare, tmp_path):
+    """F6 under way: the bar counts the demonstrations with the fraction within the current one,
+    the state line says which one, how far it is and the time left in all."""
+    async def run_before(pilot):
+        app = pilot.app
+        app.last_objects = [{"label": "bearing_ring", "position": [0.46, -0.08, 0.008]},
+                            {"label": "ring_box", "position": [0.45, -0.25, 0.015]},
+                            {"label": "measurement_station", "position": [0.5, 0.16, 0.055]}]
+        screen = DemoScreen(missing="insert", command="insert the ring", autostart=False,
+                            prompt="I don't have a skill for inserting. Please demonstrate by "
+                                   "physically guiding the end effector.")
+        app.push_screen(screen)
+        await pilot.pause(0.3)
+        app.busy, app.job_name = True, "teach"
+        app._emit(Event("demo_recorded", "demonstration 1/4 recorded (11.8 s)",
+                        {"index": 1, "of": 4, "duration": 11.8}))
+        app._emit(Event("progress", "demonstration 2/4: 35% of all, about 31 s left",
+                        {"task": "demonstrations", "phase": "update", "fraction": 0.35,
+                         "remaining": 31.2, "index": 2, "of": 4, "within": 0.4}))
+        await pilot.pause(0.3)
+
+    assert snap_compare(_app(tmp_path, names=()), terminal_size=SIZE, run_before=run_before)

@@ -191,8 +191,10 @@ class DemoScreen(Screen):
         else:
             return
         self.note = ""
-        if self.session is None:
+        if self.session is None:  # scripted lines say which demonstration themselves
+            scripted = ev.kind in ("progress", "demo_recorded")
             self.query_one("#state", Static).update(
+                self.state if scripted else
                 f"demo {min(len(self.demo_paths), self.n)} of {self.n} · {self.state}")
 
     # ------------------------------------------------------------------ teleop actions

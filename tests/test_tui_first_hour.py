@@ -1,0 +1,138 @@
+"""A new user's first hour in the app (issue 16), driven with the pilot on the real core: scene
+names checked when the app is built, teaching with the task's objects absent (the assistant says
+what is missing and where to find it, no demonstration screen, no raw exception, F6 included),
+progress for long work with the time left, F8 cancelling the scripted demonstrations, the
+library's location and the reasoner's warm-up in the status bar."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+
+import pytest
+from test_tui_support import type_line, wait_idle
+
+from clasp_tui.app import AppConfig, make_app, short_path
+from clasp_tui.screens.demo import DemoScreen
+from core.assistant.events import Event
+from core.robot.scenes import SCENES, UnknownSceneError
+from skill_library.library import SkillLibrary
+
+SIZE = (120, 40)
+INSERT = "Insert the bearing ring into the measurement station"
+
+
+def _app(tmp_path, scene="tabletop"):
+    return make_app(AppConfig(library=SkillLibrary.init(tmp_path / "lib"), scene=scene,
+                              cursor_blink=False))
+
+
+def test_an_unknown_scene_is_refused_before_the_app_opens(tmp_path):
+    with pytest.raises(UnknownSceneError) as err:
+        _app(tmp_path, scene="bogus")
+    assert "unknown scene 'bogus'" in str(err.value)
+    assert all(name in str(err.value) for name in SCENES)
+
+
+def test_library_location_in_the_status_bar(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert short_path(tmp_path / ".local/share/clasp/library") == "~/.local/share/clasp/library"
+    assert short_path("/tmp/pytest-of-someone/pytest-123/test_a_long_name0/lib") == \
+        "/…/test_a_long_name0/lib"
+    app = _app(tmp_path)
+
+    async def run():
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.pause(0.1)
+            status = str(app.chat.query_one("#status").render())
+            assert "library ~/lib (2 skills)" in status
+            # the reasoner warming up in the background is named while it lasts
+            app._emit(Event("progress", "loading reasoner...", {"task": "reasoner",
+                                                                "phase": "start"}))
+            await pilot.pause(0.1)
+            assert str(app.chat.query_one("#status").render()).endswith(
+                "idle · loading reasoner...")
+            app._emit(Event("progress", "reasoner ready", {"task": "reasoner",
+                                                           "phase": "end"}))
+            await pilot.pause(0.1)
+            assert str(app.chat.query_one("#status").render()).endswith("│ idle")
+
+    asyncio.run(run())
+
+
+def test_teaching_with_the_objects_absent_says_so_and_offers_the_scenes(tmp_path):
+    app = _app(tmp_path)
+
+    async def run():
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.pause(0.2)
+            await type_line(pilot, INSERT, keys=False)
+            await wait_idle(pilot, app, 120)
+            await pilot.pause(0.3)
+            assert app.screen is app.chat  # no jump to the demonstration screen
+            assert app.assistant.pending is None
+            entries = app.chat.log_widget.entries
+            kinds = [k for k, _ in entries]
+            assert "error" not in kinds and "demo_request" not in kinds
+            kind, message = entries[-1]
+            assert kind == "outcome"
+            assert message.startswith("I don't have a skill for inserting, and I **can't learn "
+                                      "it here**: the `bearing_ring` and the "
+                                      "`measurement_station` are not in scene tabletop")
+            assert "`/scene ring_station`" in message
+            # F6 on a demonstration screen opened for that command: the same plain message
+            screen = DemoScreen(missing="insert", command=INSERT, autostart=False)
+            app.push_screen(screen)
+            await pilot.pause(0.3)
+            await pilot.press("f6")
+            await wait_idle(pilot, app, 60)
+            await pilot.pause(0.2)
+            state = str(screen.query_one("#state").render())
+            assert "can't learn it here: the bearing_ring and the measurement_station are " \
+                   "not in scene tabletop" in state
+            log = app.chat.log_widget.plain_text()
+            assert "ValueError" not in log and "Error" not in log
+            assert not any(n.severity == "error" for n in app._notifications)
+
+    asyncio.run(run())
+
+
+def test_scripted_demonstrations_show_progress_and_f8_cancels_them(tmp_path):
+    """In ring_station the scripted demonstrator starts: the bar moves within the first
+    demonstration (not 0% until it ends), the state line gives the time left; F8 stops it
+    between simulation steps and nothing is learned."""
+    app = _app(tmp_path, scene="ring_station")
+    seen: list[float] = []
+
+    async def run():
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.pause(0.2)
+            screen = DemoScreen(missing="insert", command=INSERT, autostart=False)
+            app.push_screen(screen)
+            await pilot.pause(0.3)
+            await pilot.press("f6")
+            bar = screen.query_one("#demo-bar")
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 120:
+                await pilot.pause(0.1)
+                seen.append(float(bar.progress))
+                if "s left" in str(screen.query_one("#state").render()) and len(
+                        {round(v, 3) for v in seen if 0 < v < 1}) >= 3:
+                    break
+            state = str(screen.query_one("#state").render())
+            assert "scripted demonstration 1/4:" in state and "s left in all" in state
+            assert app.busy
+            status = str(app.chat.query_one("#status").render())
+            assert "busy: teach · demonstration 1/4:" in status
+            await pilot.press("f8")
+            await wait_idle(pilot, app, 30)
+            await pilot.pause(0.2)
+            assert "cancelled" in str(screen.query_one("#state").render())
+            assert app.assistant.library.names() == ["pick_and_place", "pick_and_pour"]
+            assert any(e.kind == "info" and e.data.get("cancelled")
+                       for e in app.assistant.events)
+            assert not any(e.kind == "error" for e in app.assistant.events)
+
+    asyncio.run(run())
+    inside_first = sorted({round(v, 3) for v in seen if 0 < v < 1})
+    assert len(inside_first) >= 3, seen  # it moved within demonstration 1
