@@ -9,16 +9,25 @@ import io
 import json
 from pathlib import Path
 
+import pytest
+
 from core.assistant.runner import run_file
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_fig1_flow_through_clasp_run(tmp_path):
+@pytest.fixture(scope="module")
+def fig1(tmp_path_factory):
+    """``clasp run examples/fig1.clasp --json`` once: (exit code, events, library path)."""
+    tmp_path = tmp_path_factory.mktemp("fig1")
     out = io.StringIO()
     code = run_file(str(ROOT / "examples" / "fig1.clasp"), library=str(tmp_path / "lib"),
                     as_json=True, out=out)
-    events = [json.loads(line) for line in out.getvalue().splitlines()]
+    return code, [json.loads(line) for line in out.getvalue().splitlines()], tmp_path
+
+
+def test_fig1_flow_through_clasp_run(fig1):
+    code, events, tmp_path = fig1
     kinds = [e["event"] for e in events]
     assert code == 0, [e for e in events if e["event"] == "error"]
     decisions = [e["data"] for e in events if e["event"] == "decision"]
@@ -42,3 +51,26 @@ def test_fig1_flow_through_clasp_run(tmp_path):
     lib = tmp_path / "lib" / "skills"
     assert (lib / "grasp_and_insert" / "skill.yaml").is_file()
     assert len(list((lib / "insert" / "demos").glob("*.npz"))) == 4
+    # the run ends with its summary: every command ended without an error or a failure
+    assert events[-1]["event"] == "summary"
+    assert {k: events[-1]["data"][k] for k in ("commands", "successes", "failures")} == \
+        {"commands": 3, "successes": 1, "failures": 0}
+
+
+def test_inserting_a_ring_that_is_already_seated_is_refused_not_tried(fig1, tmp_path):
+    """With the learned skills, in a workcell where the ring already sits on the shaft (the
+    state Fig. 1 ends in): a clear precondition message, no motion, exit status 1."""
+    _code, _events, lib_dir = fig1
+    script = tmp_path / "again.clasp"
+    script.write_text("Insert the bearing ring into the measurement station\n")
+    out = io.StringIO()
+    code = run_file(str(script), library=str(lib_dir / "lib"), as_json=True, out=out,
+                    scene=str(ROOT / "examples" / "scenes" / "ring_seated.yaml"))
+    events = [json.loads(line) for line in out.getvalue().splitlines()]
+    assert code == 1
+    assert "execution" not in [e["event"] for e in events]
+    outcome = next(e for e in events if e["event"] == "outcome")
+    assert outcome["data"]["executed"] is False
+    assert outcome["message"].startswith("**not started**: the `bearing_ring` is already "
+                                         "seated on the `measurement_station`")
+    assert events[-1]["data"]["failures"] == 1
