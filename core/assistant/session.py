@@ -170,7 +170,13 @@ class Assistant:
         if self.perception_mode == "manual":
             if not self.scene_file:
                 raise ValueError("manual perception needs a scene file: /perception manual FILE")
-            obs = Perception(mode="manual").observe(scene_file=self.scene_file)
+            import warnings
+
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                obs = Perception(mode="manual").observe(scene_file=self.scene_file)
+            for w in caught:  # e.g. a quaternion normalised: told in the chat, not on stderr
+                self.emit("info", f"scene file: {w.message}", warning=str(w.message))
         else:
             world = self.ensure_world()
             obs = Perception(mode=self.perception_mode, cameras=self.cameras).observe(world=world)
@@ -230,6 +236,7 @@ class Assistant:
     def command(self, command: str, should_stop: Callable[[], bool] | None = None) -> Decision:
         """Decide and, for a match or a composition, execute."""
         d = self.decide(command)
+        self._check_stop(should_stop, "command")
         if d.decision == "reply":
             self.emit("reply", d.message, text=d.message)
         elif d.decision == "clarify":
