@@ -170,16 +170,24 @@ DEFAULTS = {"library": None, "scene": None, "seed": None, "perception": None, "r
 """Values of options not given anywhere (sub-parsers leave them out, see :func:`_options`)."""
 
 
-def _resolve_scene(command: str | None, value: str | None):
-    from core.assistant.scene_source import resolve_scene
+class _SceneArgError(Exception):
+    """``--scene`` names no scene and no readable scene file (already reported)."""
 
+
+def _resolve_scene(command: str | None, value: str | None):
+    """The resolved ``--scene``; a bad one is reported on stderr (the scene list for an unknown
+    name, the file, entry and field for a malformed file) and raises :class:`_SceneArgError`."""
+    from core.assistant.scene_source import resolve_scene
+    from core.robot.scenes import UnknownSceneError
+
+    where = f"clasp{' ' + command if command else ''}"
     try:
-        src = resolve_scene(value or "tabletop")
-    except (KeyError, ValueError) as exc:
-        print(f"clasp{' ' + command if command else ''}: error: --scene: {exc}\n"
-              "scenes:\n" + _scene_lines(), file=sys.stderr)
-        raise SystemExit(2) from None
-    return src  # its warnings are told where the scene is used (decide, the chat, the run)
+        return resolve_scene(value or "tabletop")
+    except UnknownSceneError as exc:
+        print(f"{where}: error: --scene: {exc}\nscenes:\n" + _scene_lines(), file=sys.stderr)
+    except (OSError, ValueError) as exc:
+        print(f"{where}: error: --scene: {exc}", file=sys.stderr)
+    raise _SceneArgError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -224,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
 
         return run_app(library=library, scene=src.arg, seed=args.seed,
                        reasoner=args.reasoner, perception=args.perception or "truth")
+    except _SceneArgError:
+        return 2
     except KeyboardInterrupt:
         return 130
 

@@ -30,14 +30,11 @@ EXAMPLES = ROOT / "examples" / "scenes"
 def test_unknown_scene_is_refused_at_launch_with_the_names(capsys):
     for argv in (["--scene", "bogus"], ["run", "x.clasp", "--scene", "bogus"],
                  ["decide", "hello", "--scene", "bogus"]):
-        with pytest.raises(SystemExit) as exc:
-            main(argv)
-        assert exc.value.code == 2
+        assert main(argv) == 2
         err = capsys.readouterr().err
         assert "unknown scene 'bogus'" in err
         assert all(name in err for name in SCENES)
-    with pytest.raises(SystemExit):
-        main(["decide", "hello", "--scene", "missing/scene.yaml"])
+    assert main(["decide", "hello", "--scene", "missing/scene.yaml"]) == 2
     assert "no scene file 'missing/scene.yaml'" in capsys.readouterr().err
 
 

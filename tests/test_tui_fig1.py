@@ -60,7 +60,13 @@ def test_fig1_flow_with_the_scripted_demonstrator(tmp_path):
             final = app.assistant.last_decision
             assert final.decision == "compose"  # pick_and_place's grasp + the new insert skill
             assert final.composition["compatible"] is True
-            assert "compatibility" in kinds
+            # one line per decision: the composition's verdict is in its decision line (the
+            # compatibility event itself is not logged again; F3 plots it)
+            assert "compatibility" not in kinds
+            assert any(e.kind == "compatibility" for e in app.assistant.events)
+            composed = [m for k, m in app.chat.log_widget.entries
+                        if k == "decision" and "composing" in m]
+            assert composed and "(compatible:" in composed[-1]
             assert app.assistant.last_outcome["success"], app.assistant.last_outcome["reason"]
             assert "succeeded" in app.chat.log_widget.entries[-1][1]
 
