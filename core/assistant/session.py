@@ -41,6 +41,10 @@ insert and pour demos measured 20-30 s): the within-demo fraction of the first d
 estimated against it, later ones against the mean of those done."""
 
 
+PROGRESS_STEP = 0.005
+"""Scripted demonstrations report progress each time another half percent of them is done."""
+
+
 class CancelledError(Exception):
     """The user cancelled the running work (F8 in the app)."""
 
@@ -216,8 +220,10 @@ class Assistant:
 
     def refuse(self, check: Check, message: str) -> None:
         """A command that cannot start: a failed outcome that says why and what to do."""
-        self.emit("outcome", message, success=False, executed=False,
-                  reason="; ".join(check.problems), precondition=check.to_dict(), checks={})
+        self.last_outcome = {"success": False, "executed": False,
+                             "reason": "not started: " + "; ".join(check.problems),
+                             "precondition": check.to_dict(), "checks": {}}
+        self.emit("outcome", message, **self.last_outcome)
 
     def decide(self, command: str, observation: Observation | None = None) -> Decision:
         obs = observation if observation is not None else self.observe()
@@ -324,6 +330,7 @@ class Assistant:
                   f"({', '.join(f'{k}={v}' for k, v in objects.items())})", task=task, n=n)
         recs: list = []
         spent: list[float] = []
+        shown = [0.0]  # the last fraction reported (updates at least PROGRESS_STEP apart)
         t0 = time.perf_counter()
         self.progress("demonstrations", f"demonstration 1/{n}...", phase="start", fraction=0.0,
                       index=1, of=n)
@@ -340,6 +347,9 @@ class Assistant:
                 typical = float(np.mean(spent)) if spent else TYPICAL_DEMO_SECONDS
                 within = min(0.95, seconds / typical)
             f = (i + within) / n
+            if rec is None and f - shown[0] < PROGRESS_STEP:
+                return
+            shown[0] = f
             left = _remaining(t0, f)
             self.progress("demonstrations", f"demonstration {min(i + 1 + (rec is not None), n)}"
                           f"/{n}: {100 * f:.0f}% of all{_left(left)}", fraction=f,
