@@ -264,4 +264,11 @@ def decide_main(command: str, scene: str = "tabletop", library: str | None = Non
         verdict = "holds" if d.composition.get("compatible") else "fails"
         printer.line("compatible?", "magenta", f"{parts}: **{verdict}**")
     printer.line("message", "", d.message)
+    if d.decision in ("request_demo", "clarify"):
+        from core.assistant.preconditions import check_teaching
+
+        absent = check_teaching(command, obs, src.name)
+        if not absent.ok:
+            printer.line("note", "bold red", absent.message("not here").replace(
+                "`/scene ", "`--scene "))
     return 0

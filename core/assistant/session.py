@@ -246,7 +246,12 @@ class Assistant:
         if d.decision == "reply":
             self.emit("reply", d.message, text=d.message)
         elif d.decision == "clarify":
-            self.emit("clarify", d.message, question=d.message)
+            message = d.message
+            absent = check_teaching(command, self.last_observation, self.scene_name)
+            if absent.scenes:  # "I don't see an apple here": say where there is one
+                message += (f" A scene with the `{'`, `'.join(absent.missing)}`: "
+                            + " or ".join(f"`/scene {x}`" for x in absent.scenes[:2]) + ".")
+            self.emit("clarify", message, question=message)
         elif d.decision == "request_demo":
             check = check_teaching(command, self.last_observation, self.scene_name)
             if not check.ok:  # say what is missing before any demonstration screen opens
