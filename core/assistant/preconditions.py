@@ -180,8 +180,15 @@ def _free_alternatives(part: DetectedObject, objects: list[DetectedObject]) -> l
             and _state(o, objects) is None]
 
 
-def _reload(scene: str | None) -> str | None:
-    return f"reload the layout with `/scene {scene}`" if scene else None
+def _reload(scene: str | None, labels: list[str]) -> str | None:
+    """Reloading a named scene resets its layout; a scene file would come back the same, so
+    then a named scene with these objects is offered."""
+    from core.robot.scenes import SCENES, scenes_with
+
+    if scene in SCENES:
+        return f"reload the layout with `/scene {scene}`"
+    fresh = scenes_with(labels)
+    return f"start from a fresh layout with `/scene {fresh[0]}`" if fresh else None
 
 
 # ---------------------------------------------------------------------- checks
@@ -243,7 +250,7 @@ def check_execution(schema, bindings: dict[str, str], observation: Observation,
             out.problems.append(f"the shaft of the `{target.label}` is taken by the "
                                 f"`{rings[0].label}`")
     if out.problems:
-        reload = _reload(scene)
+        reload = _reload(scene, list(bindings.values()))
         if reload:
             out.offers.append(reload)
         if done:
