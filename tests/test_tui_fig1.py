@@ -70,4 +70,17 @@ def test_fig1_flow_with_the_scripted_demonstrator(tmp_path):
             assert app.assistant.last_outcome["success"], app.assistant.last_outcome["reason"]
             assert "succeeded" in app.chat.log_widget.entries[-1][1]
 
+            # the same command again: the ring is seated now, so nothing moves and the
+            # assistant says why (no safety stop from grasping a ring on its shaft)
+            n_exec = sum(e.kind == "execution" for e in app.assistant.events)
+            await type_line(pilot, COMMAND, keys=False)
+            await wait_idle(pilot, app, 120)
+            await pilot.pause(0.2)
+            kind, message = app.chat.log_widget.entries[-1]
+            assert kind == "outcome" and message.startswith(
+                "**not started**: the `bearing_ring` is already seated on the "
+                "`measurement_station`"), message
+            assert "`/scene ring_station`" in message
+            assert sum(e.kind == "execution" for e in app.assistant.events) == n_exec
+
     asyncio.run(run())
