@@ -136,3 +136,19 @@ def test_scripted_demonstrations_show_progress_and_f8_cancels_them(tmp_path):
     asyncio.run(run())
     inside_first = sorted({round(v, 3) for v in seen if 0 < v < 1})
     assert len(inside_first) >= 3, seen  # it moved within demonstration 1
+
+
+def test_library_columns_fit_the_screen_and_wrap_only_the_long_text():
+    from clasp_tui.screens.library import COLUMNS, MIN_FLEX, column_widths
+
+    short = [("pick", "grasp > place: Pick up.", "object, target", "4", "scripted, 2026")]
+    assert column_widths(short, 120) == [max(len(c), len(h)) for c, h in zip(short[0], COLUMNS,
+                                                                              strict=True)]
+    long = [("pick_and_pour_into_the_box", "grasp > pour: " + "tilt it " * 30, "source, target",
+             "4", "scripted:pick_and_pour in tabletop, 2026-01-01")]
+    for width in (80, 120, 200):
+        w = column_widths(long, width)
+        assert sum(w) + 2 * len(COLUMNS) + 2 == width  # the row fills the screen exactly
+        assert w[0] == 26 and w[2] == 14 and w[3] == 5  # the short columns are never cut
+        assert min(w[1], w[4]) >= (MIN_FLEX if width >= 120 else 11)
+    assert column_widths(long, 200)[4] == 46  # provenance whole once there is room

@@ -25,25 +25,29 @@ FLEXIBLE = (1, 4)
 """Columns (schema, provenance) that wrap onto more lines when the row does not fit the screen;
 the others are as wide as their longest cell."""
 MIN_FLEX = 24
-"""Narrowest a wrapping column gets (cells)."""
+"""Narrowest a wrapping column gets (cells), unless the terminal is too narrow for it."""
 
 
 def column_widths(cells: list[tuple[str, ...]], width: int, padding: int = 1) -> list[int]:
     """Each column as wide as its longest cell (header included) when the table fits in
-    ``width`` cells, else the wrapping columns share what the others leave, in proportion to
-    their content (at least :data:`MIN_FLEX` each)."""
+    ``width`` cells, else the wrapping columns share what the others leave: the shorter one
+    whole if it fits in an even share, the longer one the rest (at least :data:`MIN_FLEX`
+    each, less on a narrow terminal)."""
     natural = [max(cell_len(c[k]) for c in [COLUMNS, *cells]) for k in range(len(COLUMNS))]
     room = width - 2 * padding * len(COLUMNS) - 2  # cell padding, the scrollbar
     if sum(natural) <= room:
         return natural
     fixed = sum(w for k, w in enumerate(natural) if k not in FLEXIBLE)
-    left = max(room - fixed, MIN_FLEX * len(FLEXIBLE))
-    flex = sum(natural[k] for k in FLEXIBLE)
+    left = room - fixed
+    floor = min(MIN_FLEX, max(8, left // len(FLEXIBLE)))  # narrower on a narrow terminal
+    left = max(left, floor * len(FLEXIBLE))
     out = list(natural)
-    for k in FLEXIBLE:
-        out[k] = max(MIN_FLEX, min(natural[k], int(left * natural[k] / flex)))
-    widest = max(FLEXIBLE, key=lambda k: out[k])
-    out[widest] = max(MIN_FLEX, left - sum(out[k] for k in FLEXIBLE if k != widest))
+    todo = sorted(FLEXIBLE, key=lambda k: natural[k])  # the shorter text is kept whole first
+    for i, k in enumerate(todo):
+        share = left // (len(todo) - i)
+        out[k] = natural[k] if i == len(todo) - 1 and natural[k] <= left else \
+            max(floor, min(natural[k], share if i < len(todo) - 1 else left))
+        left -= out[k]
     return out
 
 
@@ -135,13 +139,23 @@ class LibraryScreen(Screen):
             super().__init__()
             self.rows = rows
 
+    def on_resize(self) -> None:
+        """Widths follow the terminal: refill the table with the rows already read."""
+        if getattr(self, "_rows", None) is not None:
+            self.on_library_screen_rows(self.Rows(self._rows))
+
     def on_library_screen_rows(self, message: Rows) -> None:
+        self._rows = message.rows
         table = self.query_one(DataTable)
+        selected = self.selected()
         cells = [(r.name, _cut(r.schema if not r.error else f"[broken] {r.error}", 400),
                   r.frames, str(r.demos), r.provenance) for r in message.rows]
         self._set_columns(cells)
         for r, row in zip(message.rows, cells, strict=True):
             table.add_row(*(Text(c) for c in row), key=r.name, height=None)
+        names = [r.name for r in message.rows]
+        if selected in names:  # keep the cursor on the skill it was on
+            table.move_cursor(row=names.index(selected))
         self.query_one("#detail", Static).update(
             f"{len(message.rows)} skills in {self.library.root}" if message.rows else
             f"no skills yet in {self.library.root}: type 'teach' in the chat to show one")

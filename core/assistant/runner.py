@@ -113,8 +113,8 @@ class RunSummary:
 
 
 class _TextPrinter:
-    """Events as labelled, styled lines; progress on one live line in a terminal, else a line
-    each time it passes another tenth."""
+    """Events as labelled, styled lines; progress on one live line in a terminal (erased by the
+    next event), else a line each time it passes another tenth."""
 
     def __init__(self, out) -> None:
         from rich.console import Console
@@ -125,8 +125,9 @@ class _TextPrinter:
         self._shown: dict[str, int] = {}
 
     def _close(self) -> None:
+        """Erase the live progress line (the event that follows says how it ended)."""
         if self._open:
-            self.console.file.write("\n")
+            self.console.file.write("\r\x1b[2K")
             self._open = False
 
     def line(self, label: str, style: str, message) -> None:
@@ -161,13 +162,13 @@ class _TextPrinter:
         if ev.kind == "decision" and ev.data.get("decision") in SAID_BY_NEXT_EVENT:
             return  # the next event (request, reply, question, refusal) says it
         if ev.kind == "progress":
-            if phase == "start" and not self.live and ev.data.get("task") in QUICK:
-                return
             if phase == "end":
                 self._shown.pop(str(ev.data.get("task")), None)
                 return
-            if phase != "start":
+            if self.live or phase != "start":
                 self.progress(str(ev.data.get("task")), ev.data.get("fraction"), ev.message)
+                return
+            if ev.data.get("task") in QUICK:
                 return
         if ev.kind == "outcome" and not ev.data.get("success"):
             style = "bold red"
