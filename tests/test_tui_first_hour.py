@@ -152,3 +152,31 @@ def test_library_columns_fit_the_screen_and_wrap_only_the_long_text():
         assert w[0] == 26 and w[2] == 14 and w[3] == 5  # the short columns are never cut
         assert min(w[1], w[4]) >= (MIN_FLEX if width >= 120 else 11)
     assert column_widths(long, 200)[4] == 46  # provenance whole once there is room
+
+
+def test_a_scene_file_in_the_app_with_its_warning_in_the_chat(tmp_path):
+    """``/scene FILE`` (as ``clasp --scene FILE``): the file's objects in the simulator, the
+    rounded quaternion's normalisation told in the chat, the file's name in the status bar."""
+    from pathlib import Path
+
+    scene = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "rotated_box.yaml"
+    app = _app(tmp_path)
+
+    async def run():
+        async with app.run_test(size=SIZE) as pilot:
+            await pilot.pause(0.2)
+            await type_line(pilot, f"/scene {scene}", keys=False)
+            await wait_idle(pilot, app, 60)
+            entries = app.chat.log_widget.entries
+            assert [k for k, _ in entries[-2:]] == ["info", "info"]
+            assert "quaternion [0.0, 0.0, 0.38, 0.92] has norm 0.9954; normalised" in \
+                entries[-2][1]
+            assert entries[-1][1] == f"scene **{scene}**: apple, plate, cracker_box"
+            status = str(app.chat.query_one("#status").render())
+            assert status.startswith("scene rotated_box.yaml │")
+            box = next(o for o in app.assistant.world.objects_truth()
+                       if o["label"] == "cracker_box")
+            q = box["quaternion"]
+            assert abs(2 * __import__("math").atan2(q[2], q[3]) - 0.7834) < 0.02  # ~45 deg
+
+    asyncio.run(run())
