@@ -112,6 +112,7 @@ class ChatScreen(Screen):
         self.query_one("#progress-row").display = False
         self._arm_view(False)
         self._plan: np.ndarray | None = None
+        self._executing = False  # the bar follows the arm while it moves
         self._trail: list = []
         self._arm_objects: list[dict] = []
         self.refresh_status()
@@ -194,7 +195,7 @@ class ChatScreen(Screen):
             if phase == "progress":
                 return
         if ev.kind == "progress":
-            if getattr(self, "_executing", False):
+            if self._executing:
                 return  # the bar follows the arm; other work is named in the status bar
             message = ev.message.replace("**", "")
             label = message.split(":")[0].rstrip(".") if ev.data.get("task") == \
