@@ -315,7 +315,7 @@ class ClaspApp(App):
             else a.scene_name
         return (f"scene {scene} │ perception {a.perception_mode} │ reasoner "
                 f"{getattr(a.reasoner, 'name', '?')} │ library {short_path(lib.root)} "
-                f"({len(lib)} skills) │ {state}")
+                f"({len(lib)} skill{'s' * (len(lib) != 1)}) │ {state}")
 
 
 def make_app(config: AppConfig | None = None, **kwargs) -> ClaspApp:
