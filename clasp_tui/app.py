@@ -60,7 +60,7 @@ class AppConfig:
     scene: str = "tabletop"
     seed: int | None = None
     reasoner: str | None = None
-    perception: str = "truth"
+    perception: str = "vision"
     assistant: Assistant | None = None
     cursor_blink: bool = True
 
@@ -324,7 +324,7 @@ def make_app(config: AppConfig | None = None, **kwargs) -> ClaspApp:
 
 
 def run_app(library: str | Path | None = None, scene: str = "tabletop", seed: int | None = None,
-            reasoner: str | None = None, perception: str = "truth") -> int:
+            reasoner: str | None = None, perception: str = "vision") -> int:
     """Run the TUI until the user quits; returns the exit code."""
     app = make_app(library=library, scene=scene, seed=seed, reasoner=reasoner,
                    perception=perception)

@@ -56,7 +56,7 @@ def _options(p: argparse.ArgumentParser, *, top: bool, scene: bool = True, world
         p.add_argument("--seed", type=int, default=d(None),
                        help="randomise the scene's layout with this seed")
         p.add_argument("--perception", default=d(None), choices=PERCEPTION,
-                       help="where object poses come from (default: truth)")
+                       help="where object poses come from (default: vision, the rendered camera)")
     p.add_argument("--reasoner", default=d(None), choices=REASONERS,
                    help="reasoner backend (default: embedded)")
     if json_out:
@@ -231,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
         from clasp_tui.app import run_app
 
         return run_app(library=library, scene=src.arg, seed=args.seed,
-                       reasoner=args.reasoner, perception=args.perception or "truth")
+                       reasoner=args.reasoner, perception=args.perception or "vision")
     except _SceneArgError:
         return 2
     except KeyboardInterrupt:

@@ -15,6 +15,8 @@ from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
 from core.assistant.learn import learn_skill
 from core.assistant.preconditions import Check, PreconditionError, check_execution, check_teaching
+from core.assistant.refine import COMMANDS as REFINE_COMMANDS
+from core.assistant.refine import refine_command
 from core.perception.types import Observation
 from core.vlm.reasoner import Reasoner, make_reasoner
 from skill_library.library import SkillLibrary
@@ -71,20 +73,24 @@ class Assistant:
     seed : int or None
         Scene randomisation seed (None: the nominal layout).
     perception : str
-        ``truth``, ``vision`` or ``manual``.
+        ``vision`` (default: the rendered cameras), ``truth`` or ``manual``.
     reasoner : str or Reasoner
         Backend name or instance.
     emit : callable(Event) or None
         Receives every event as it happens (the TUI posts them as messages).
     demo_seed : int or None
         Seeds the scripted demonstrations (default: the scene seed, or 0).
+    demo_style : str
+        How the demonstrator shows a missing skill when the user says "yes": ``human`` (a
+        person's variation, the default) or ``scripted`` (near-copies, for tests).
     """
 
     def __init__(self, library: SkillLibrary | str | Path | None = None, scene: str = "tabletop",
-                 seed: int | None = None, perception: str = "truth",
+                 seed: int | None = None, perception: str = "vision",
                  reasoner: str | Reasoner | None = "embedded",
                  emit: Callable[[Event], None] | None = None, cameras: int = 1,
-                 scene_file: str | None = None, demo_seed: int | None = None) -> None:
+                 scene_file: str | None = None, demo_seed: int | None = None,
+                 demo_style: str = "human") -> None:
         self.library = library if isinstance(library, SkillLibrary) else \
             SkillLibrary.ensure(library)
         self.reasoner: Reasoner = make_reasoner(reasoner or "embedded") \
@@ -108,6 +114,7 @@ class Assistant:
         self._sink = emit
         self._rng = np.random.default_rng(
             demo_seed if demo_seed is not None else (0 if seed is None else seed))
+        self.demo_style = demo_style
 
     # ------------------------------------------------------------------ events
     def emit(self, kind: str, message: str, /, **data) -> Event:
@@ -333,8 +340,9 @@ class Assistant:
         from core.robot.demonstrator import demonstration_set
 
         task, objects = self.scripted_roles(missing, command)
-        self.emit("info", f"recording {n} scripted demonstrations of **{task}** "
-                  f"({', '.join(f'{k}={v}' for k, v in objects.items())})", task=task, n=n)
+        self.emit("info", f"recording {n} {self.demo_style}-style demonstrations of **{task}** "
+                  f"({', '.join(f'{k}={v}' for k, v in objects.items())}), each checked",
+                  task=task, n=n, style=self.demo_style)
         recs: list = []
         spent: list[float] = []
         shown = [0.0]  # the last fraction reported (updates at least PROGRESS_STEP apart)
@@ -347,8 +355,11 @@ class Assistant:
             if rec is not None:
                 spent.append(seconds)
                 recs.append(rec)
+                redo = rec.meta.get("rejected") or []
+                again = (f"; given again after: {'; '.join(redo)}" if redo else "")
                 self.emit("demo_recorded", f"demonstration {i + 1}/{n} recorded "
-                          f"({rec.duration:.1f} s)", index=i + 1, of=n, duration=rec.duration)
+                          f"({rec.duration:.1f} s, checked{again})", index=i + 1, of=n,
+                          duration=rec.duration, rejected=redo)
                 within = 1.0
             else:
                 typical = float(np.mean(spent)) if spent else TYPICAL_DEMO_SECONDS
@@ -364,7 +375,8 @@ class Assistant:
 
         seed = int(self._rng.integers(1_000_000))
         try:
-            demonstration_set(task, n=n, seed=seed, progress=progress, **objects)
+            demonstration_set(task, n=n, seed=seed, progress=progress, style=self.demo_style,
+                              **objects)
         finally:
             self.progress("demonstrations", f"{len(recs)} of {n} demonstrations recorded",
                           phase="end", fraction=len(recs) / n)
@@ -462,10 +474,13 @@ class Assistant:
             self.symmetric_frames = not args or args[0] in ("on", "true", "1")
             self.emit("info", f"symmetric frame choice: {self.symmetric_frames}",
                       symmetric=self.symmetric_frames)
+        elif cmd in REFINE_COMMANDS:
+            refine_command(self, cmd, args)
         elif cmd in ("skills", "help"):
             names = ", ".join(self.library.names()) or "none"
             self.emit("reply", f"skills: {names}. Commands: /scene NAME [--seed N], "
-                      "/perception vision|manual|truth, /library DIR, /symmetry on|off.",
+                      "/perception vision|manual|truth, /library DIR, /symmetry on|off, "
+                      "/demo add SKILL, /move X Y Z, /via SKILL PHASE, /undo SKILL.",
                       text=names)
         else:
             raise ValueError(f"unknown command /{cmd}; try /help")

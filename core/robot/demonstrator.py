@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,8 @@ from core.robot.scenes import make_scene
 from core.robot.teach import Hand, Recorder
 from core.robot.world import DT, World
 
-__all__ = ["TASKS", "demonstration_set", "grasp_pose", "scripted_demo", "top_down"]
+__all__ = ["STYLES", "TASKS", "Habits", "demonstration_set", "grasp_pose", "scripted_demo",
+           "top_down"]
 
 TASKS = {
     "pick_and_place": ("pick_place", ("pick", "place")),
@@ -146,33 +148,128 @@ def _side(a: np.ndarray, up: bool = False) -> np.ndarray:
     return np.column_stack([x, np.cross(a, x), a])
 
 
+STYLES = ("scripted", "human")
+TREMOR_RESPONSE = 2.0
+"""How far the TCP follows a shake of the hand target at frequency ``f``: ``TREMOR_RESPONSE /
+f**2`` (Hz^2; the dragged arm is a mass on the hand's spring well above its 1.4 Hz resonance).
+Measured: 0.031, 0.020 and 0.014 mm of TCP per mm of hand at 8, 10 and 12 Hz."""
+
+
+@dataclass(frozen=True)
+class Habits:
+    """How one person gives one demonstration (drawn per demonstration by :meth:`draw`).
+
+    Attributes
+    ----------
+    speed : (float, float)
+        Each motion segment runs at a speed factor drawn uniformly from this range (its duration
+        is the nominal one divided by it).
+    warp : float
+        Within a segment the speed is not the minimum-jerk profile: the phase is warped by
+        ``u + a sin(2 pi u) / (2 pi)`` with ``a`` uniform in ``[-warp, warp]`` (monotone).
+    pauses : tuple of (int, float)
+        (segment index, seconds): the person stops after these segments.
+    overshoot : float
+        Probability that a precise approach first overshoots the goal (by 5-12 mm along the
+        motion) and then corrects back.
+    tremor : (float, float, (3,) float)
+        Amplitude (m, at the TCP: what the recording shows), frequency (Hz) and per-axis phases
+        of the hand's tremor (amplitude 0: none).
+    grip_delay : float
+        The gripper button is pressed up to this long (s, uniform) after the hand arrives.
+    grasp_shift : float
+        The grasp point lies up to this far (m, uniform) along the object's long axis from
+        where the scripted style takes it (clipped to what still grasps).
+    grasp_turn : float
+        The hand is turned up to this much (rad, uniform) about the vertical from the square
+        grasp.
+    approach : (float, float)
+        Height (m) above the grasp from which a top grasp descends, uniform in this range.
+    release_shift : float
+        The release point lies up to this far (m, uniform per axis) from the target's centre
+        (clipped so the object still lands on it).
+    pour_jitter : float
+        The pour lip and the side grasp's depth and height vary by up to this much (m).
+    """
+
+    speed: tuple[float, float] = (1 / 1.2, 1 / 0.85)
+    warp: float = 0.0
+    pauses: tuple = ()
+    overshoot: float = 0.0
+    tremor: tuple = (0.0, 10.0, (0.0, 0.0, 0.0))
+    grip_delay: float = 0.0
+    grasp_shift: float = 0.0
+    grasp_turn: float = 0.0
+    approach: tuple[float, float] = (0.12, 0.12)
+    release_shift: float = 0.0
+    pour_jitter: float = 0.0
+
+    @classmethod
+    def draw(cls, style: str, rng: np.random.Generator) -> Habits:
+        """The habits of one demonstration in ``style``.
+
+        ``scripted``: the nominal motion with a +-20 % duration per segment and a bowed transit
+        (nothing else varies). ``human``: speed 0.6-1.6x per segment, warped within it
+        (``warp`` 0.5), one or two pauses of 0.2-1 s after random segments among the first
+        eight, a 35 % chance of overshoot-and-correct at each precise approach, a tremor of
+        1-2 mm at 8-12 Hz, the gripper pressed 0-0.4 s after arriving, the grasp point up to
+        +-10 mm along the object and the hand up to +-10 deg off square, the top grasp
+        descending from 8-16 cm, the release up to +-8 mm off centre and the pour's lip and
+        side grasp varied by up to 4 mm.
+        """
+        if style == "scripted":
+            return cls()
+        if style != "human":
+            raise ValueError(f"unknown demonstration style {style!r}; known: {', '.join(STYLES)}")
+        k = int(rng.integers(1, 3))
+        pauses = tuple(sorted((int(i), float(rng.uniform(0.2, 1.0)))
+                              for i in rng.choice(8, size=k, replace=False)))
+        return cls(speed=(0.6, 1.6), warp=0.5, pauses=pauses, overshoot=0.35,
+                   tremor=(float(rng.uniform(0.001, 0.002)), float(rng.uniform(8.0, 12.0)),
+                           tuple(float(x) for x in rng.uniform(0, 2 * np.pi, 3))),
+                   grip_delay=0.4, grasp_shift=0.010, grasp_turn=np.radians(10.0),
+                   approach=(0.08, 0.16), release_shift=0.008, pour_jitter=0.004)
+
+
 class _Person:
     """Drives the hand along segments and records; the verbs of a demonstration."""
 
-    def __init__(self, world: World, rng: np.random.Generator, tempo: float = 1.0) -> None:
+    def __init__(self, world: World, rng: np.random.Generator, tempo: float = 1.0,
+                 habits: Habits | None = None) -> None:
         self.world = world
         self.rng = rng
+        self.habits = habits or Habits()
         self.hand = Hand(world, elbow=ELBOW)
+        amp, hz, phases = self.habits.tremor
+        if amp > 0:  # the TCP's tremor amplitude, through the arm's response at that frequency
+            ph = np.asarray(phases)
+            push = amp * hz**2 / TREMOR_RESPONSE / np.sqrt(3.0)
+            self.hand.tremor = lambda t: push * np.sin(2 * np.pi * hz * t + ph)
         self.hand.attach()
         self.recorder = Recorder(world)
         self.tempo = tempo
+        self.segments = 0
         self.pos, _ = world.arm.tcp_pose()
         self.rot = self.hand.target_rotation.copy()
 
     def t(self, seconds: float) -> float:
-        return seconds * self.tempo * self.rng.uniform(0.85, 1.2)
+        return seconds * self.tempo / self.rng.uniform(*self.habits.speed)
 
     def pause(self, seconds: float) -> None:
         self.hand.target_twist = np.zeros(6)
         self.world.step(int(self.t(seconds) / DT))
 
     def path(self, f: Callable[[float], tuple[np.ndarray, np.ndarray]], duration: float) -> None:
-        """Follow ``f(b) -> (position, rotation)`` for a min-jerk phase ``b`` in [0, 1]."""
+        """Follow ``f(b) -> (position, rotation)`` for a min-jerk phase ``b`` in [0, 1] (warped
+        by the person's habits)."""
         n = max(2, int(duration / DT))
         every = 5
+        a = self.rng.uniform(-self.habits.warp, self.habits.warp) if self.habits.warp else 0.0
         prev = f(0.0)
         for k in range(0, n, every):
-            b, _ = min_jerk(np.array((k + every) / n))
+            u = min(1.0, (k + every) / n)
+            u = u + a * np.sin(2 * np.pi * u) / (2 * np.pi)
+            b, _ = min_jerk(np.array(u))
             pos, R = f(float(b))
             v = (pos - prev[0]) / (every * DT)
             w = rotvec(R @ prev[1].T) / (every * DT)
@@ -201,9 +298,19 @@ class _Person:
             return (p0 + b * d + np.sin(np.pi * b) * (bow + lift),
                     _exp(b * rv) @ R0)
 
-        self.path(f, duration)
+        overshoot = precise and self.rng.uniform() < self.habits.overshoot
+        if overshoot:  # past the goal along the motion, then back by eye
+            beyond = d / max(np.linalg.norm(d), 1e-9) * self.rng.uniform(0.005, 0.012)
+            self.path(lambda b: (f(b)[0] + b * beyond, f(b)[1]), duration)
+        else:
+            self.path(f, duration)
         if precise:
             self.correct(pos, R, tol)
+        for i, seconds in self.habits.pauses:
+            if i == self.segments:
+                self.hand.target_twist = np.zeros(6)
+                self.world.step(int(seconds / DT))
+        self.segments += 1
 
     def correct(self, pos, R, tol: float, timeout: float = 2.5) -> None:
         """Close the loop by eye: nudge the hand until the TCP is within ``tol`` of ``pos``."""
@@ -222,13 +329,40 @@ class _Person:
         self.pos, self.rot = self.hand.target_position.copy(), R
 
     def grip(self, open_: bool, wait: float = 0.5) -> None:
+        if self.habits.grip_delay:
+            self.world.step(int(self.rng.uniform(0.0, self.habits.grip_delay) / DT))
         self.hand.gripper(open_)
         self.pause(wait)
+
+    def vary_grasp(self, label: str, g: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp ``(g, R)`` as this person takes it: shifted along the hand's x axis (the
+        object's long side, across the closing direction) and turned about the vertical, within
+        what still grasps (the fingers stay 15 mm inside the object's extent that way)."""
+        h = self.habits
+        if not (h.grasp_shift or h.grasp_turn):
+            return g, R
+        m = model_for(label)
+        along = R[:, 0]  # across the closing direction: the object's long (y) side
+        room = max(0.0, min(h.grasp_shift, m.size[1] / 2 - 0.015))
+        if m.shape == "open_cylinder":  # the rim grasp: only the turn (a slide along the rim)
+            room = 0.0
+        shift = self.rng.uniform(-room, room) * along
+        turn = _rz(self.rng.uniform(-h.grasp_turn, h.grasp_turn))
+        return g + shift, turn @ R
 
     def finish(self, path, meta: dict) -> Recording:
         rec = self.recorder.stop(path, **meta)
         self.hand.detach()
         return rec
+
+
+def _plain(x):
+    """Tuples and numpy scalars as plain lists and floats (for the recording's JSON header)."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    return float(x) if isinstance(x, np.floating | float) else x
 
 
 def _exp(v: np.ndarray) -> np.ndarray:
@@ -248,8 +382,8 @@ def _top(world: World, label: str) -> float:
 def _pick_top(person: _Person, world: World, label: str, depth: float | None = None) -> float:
     """Approach, descend, close and lift; returns the TCP height above the object centre."""
     pos, quat = world.object_pose(label)
-    g, R = grasp_pose(label, pos, quat, depth)
-    person.go(g + [0, 0, 0.12], R, via=0.04)
+    g, R = person.vary_grasp(label, *grasp_pose(label, pos, quat, depth))
+    person.go(g + [0, 0, person.rng.uniform(*person.habits.approach)], R, via=0.04)
     person.go(g + [0, 0, 0.04], R, speed=0.12, precise=True, tol=0.002)
     person.go(g, R, speed=0.05, precise=True)
     person.grip(False, 0.6)
@@ -297,6 +431,9 @@ def _pick_and_place(person: _Person, world: World, pick: str, place: str) -> Non
     target, _ = world.object_pose(place)
     h = model_for(pick).size[2]
     bottom = np.array([target[0], target[1], _top(world, place) + 0.008])
+    room = 0.5 * (min(model_for(place).size[:2]) - max(model_for(pick).size[:2]))
+    shift = min(person.habits.release_shift, max(0.0, room))
+    bottom[:2] += person.rng.uniform(-shift, shift, 2)
     release = bottom + [0, 0, h / 2] - off
     _carry(person, world, pick, release + [0, 0, 0.10], R)
     person.go(release, R, speed=0.08, precise=True, tol=0.003)
@@ -359,10 +496,12 @@ def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> N
     a = _approach_axis(quat)
     # the fingers take the end of the source, the palm short of its end face (further short for
     # a pitch, which tips the end face towards the palm)
-    reach = ROLL_REACH if mode == "roll" else PITCH_REACH
+    j = person.habits.pour_jitter
+    reach = (ROLL_REACH if mode == "roll" else PITCH_REACH) + person.rng.uniform(-j, 0.0)
     if mode == "pitch":
         person.hand.set_posture(PITCH_POSTURE)
-    g = pos + [0.0, 0.0, SIDE_HEIGHT] - max(0.008, m.size[1] / 2 - reach) * a
+    g = pos + [0.0, 0.0, SIDE_HEIGHT + person.rng.uniform(-j, j)] - max(
+        0.008, m.size[1] / 2 - reach) * a
     R = _side(a, up=mode == "pitch")
     person.go(g - 0.10 * a + [0, 0, 0.05], R, via=0.04)
     person.go(g - 0.10 * a, R, speed=0.1, precise=True, tol=0.002)
@@ -388,6 +527,7 @@ def _pick_and_pour(person: _Person, world: World, source: str, target: str) -> N
     mouth_dir = np.array([up_w[0], up_w[1], 0.0]) / max(np.hypot(up_w[0], up_w[1]), 1e-9)
     lead, height = (POUR_LEAD, 0.045) if mode == "roll" else (PITCH_LEAD, PITCH_LIP)
     lip = np.array([tpos[0], tpos[1], _top(world, target) + height]) + lead * mouth_dir
+    lip[:2] += person.rng.uniform(-j, j, 2)
 
     def tilted(b: float) -> tuple[np.ndarray, np.ndarray]:
         """Tip by ``b * tilt`` with the lip descending onto its pour point as the source turns."""
@@ -440,7 +580,8 @@ person hands the ring to the arm and then shows only the insertion: the missing 
 
 
 def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
-                  save_to: str | os.PathLike | None = None, **objects: str) -> Recording:
+                  save_to: str | os.PathLike | None = None, style: str = "scripted",
+                  **objects: str) -> Recording:
     """Perform one demonstration of ``task`` in ``world`` (whose scene holds the objects).
 
     Parameters
@@ -456,6 +597,9 @@ def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
         Source of the timing and path variation.
     save_to : path, optional
         Where the recording is written (``.npz``) before it is returned.
+    style : str
+        ``scripted`` (near-copies: tests) or ``human`` (a person's variation: see
+        :meth:`Habits.draw`).
     **objects : str
         The object of each role; defaults as in :func:`core.robot.scenes.make_scene`.
 
@@ -472,7 +616,7 @@ def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
     if unknown:
         raise TypeError(f"task {task!r} takes roles {roles}, not {sorted(unknown)}")
     binding = {**defaults, **objects}
-    person = _Person(world, rng)
+    person = _Person(world, rng, habits=Habits.draw(style, rng))
     world.arm.set_gripper(GRIPPER_MAX)
     if task in HELD_AT_START:  # unrecorded set-up: the object is put in the hand at home
         home = person.pos.copy(), person.rot.copy()
@@ -487,7 +631,8 @@ def scripted_demo(world: World, task: str, *, rng: np.random.Generator,
     else:
         _SCRIPTS[task](person, world, **binding)
     person.pause(0.3)
-    meta = {"task": task, "demonstrator": f"scripted:{task}", "roles": binding}
+    meta = {"task": task, "demonstrator": f"{style}:{task}", "roles": binding, "style": style,
+            "habits": _plain(asdict(person.habits))}
     return person.finish(save_to, meta)
 
 
@@ -495,11 +640,20 @@ PROGRESS_EVERY = 0.1
 """Simulated seconds between two ``progress`` calls of :func:`demonstration_set`."""
 
 
+RETRIES = 3
+"""A demonstration that fails its check (:func:`core.robot.demo_check.check_demonstration`) is
+given again, at most this many times, in the same scene (as a person would redo it)."""
+
+
 def demonstration_set(task: str, n: int = 4, seed: int = 0,
                       directory: str | os.PathLike | None = None,
                       progress: Callable[[int, float, Recording | None], None] | None = None,
-                      **objects: str) -> list[Recording]:
+                      style: str = "scripted", **objects: str) -> list[Recording]:
     """``n`` demonstrations of ``task``, each in a fresh world with newly randomised object poses.
+
+    Each is checked (:func:`core.robot.demo_check.check_demonstration`) and given again, with
+    new motion, when it did not show the task (at most :data:`RETRIES` times; then the set
+    fails with the reason). The recording's ``meta["attempts"]`` says how many it took.
 
     Parameters
     ----------
@@ -509,6 +663,8 @@ def demonstration_set(task: str, n: int = 4, seed: int = 0,
         Number of demonstrations.
     seed : int
         Demo ``i`` uses scene seed ``seed + i`` and a motion rng seeded the same way.
+    style : str
+        ``scripted`` or ``human`` (see :meth:`Habits.draw`).
     directory : path, optional
         Each recording is saved there as ``<task>_<i>.npz`` before the next one starts.
     progress : callable, optional
@@ -523,27 +679,44 @@ def demonstration_set(task: str, n: int = 4, seed: int = 0,
     -------
     list of Recording
     """
+    from core.robot.demo_check import check_demonstration
+
     scene_name, _roles = TASKS[task]
     out = []
     every = max(1, round(PROGRESS_EVERY / DT))
     for i in range(n):
         spec = make_scene(scene_name, seed=seed + i, **objects)
-        with World(seed=seed + i) as world:
-            world.load_scene(spec)
-            t0 = world.time
-            if progress is not None:
-                steps = [0]
+        why = []
+        for attempt in range(RETRIES + 1):
+            with World(seed=seed + i) as world:
+                world.load_scene(spec)
+                t0 = world.time
+                if progress is not None:
+                    steps = [0]
 
-                def tick(w: World, i: int = i, steps: list = steps, t0: float = t0) -> None:
-                    steps[0] += 1
-                    if steps[0] % every == 0:
-                        progress(i, w.time - t0, None)
+                    def tick(w: World, i: int = i, steps: list = steps, t0: float = t0) -> None:
+                        steps[0] += 1
+                        if steps[0] % every == 0:
+                            progress(i, w.time - t0, None)
 
-                world.add_pre_step(tick)
-            path = None if directory is None else Path(directory) / f"{task}_{i}.npz"
-            rec = scripted_demo(world, task, rng=np.random.default_rng(10_000 + seed + i),
-                                save_to=path, **objects)
-            seconds = world.time - t0
+                    world.add_pre_step(tick)
+                path = None if directory is None else Path(directory) / f"{task}_{i}.npz"
+                rng = np.random.default_rng(10_000 + seed + i + 7919 * attempt)
+                rec = scripted_demo(world, task, rng=rng, save_to=path, style=style, **objects)
+                seconds = world.time - t0
+                verdict = check_demonstration(world, rec, task, rec.meta["roles"],
+                                              held=task in HELD_AT_START)
+            if verdict.ok:
+                break
+            why.append(verdict.reason)
+        else:
+            raise RuntimeError(f"demonstration {i + 1} of {task} failed its check "
+                               f"{RETRIES + 1} times: " + "; ".join(why))
+        rec.meta["attempts"] = attempt + 1
+        rec.meta["check"] = verdict.reason
+        rec.meta["rejected"] = why
+        if path is not None:
+            rec.save(path)
         out.append(rec)
         if progress is not None:
             progress(i, seconds, rec)

@@ -24,6 +24,7 @@ from core.robot.control import (
     pose_error,
     quat_to_rot,
 )
+from core.robot.execute import contact_forces, force_limit
 from core.robot.recording import Recording
 from core.robot.world import DT, World
 
@@ -65,6 +66,9 @@ class Hand:
         self._damping: np.ndarray | None = None
         self._count = 0
         self.attached = False
+        self.tremor = None
+        """Optional ``tremor(t) -> (3,)`` offset (m) added to the hand target at time ``t`` (s):
+        the small involuntary shake of a person's hand."""
 
     # ---------------------------------------------------------------- target
     def set_target(self, position, quaternion, twist=None) -> None:
@@ -120,7 +124,10 @@ class Hand:
             return
         if kin.mass is not None or self._damping is None:
             self._damping = damping_matrix(cartesian_inertia(kin)[0], self.stiffness, self.zeta)
-        e = pose_error(self.target_position, self.target_rotation, kin)
+        target = self.target_position
+        if self.tremor is not None:
+            target = target + self.tremor(world.time)
+        e = pose_error(target, self.target_rotation, kin)
         w = self.stiffness * e + self._damping @ (self.target_twist - kin.velocity)
         f, t = w[:3], w[3:]
         nf, nt = np.linalg.norm(f), np.linalg.norm(t)
@@ -140,7 +147,9 @@ class Recorder:
     """Samples the TCP pose and gripper command at 100 Hz while attached to a world.
 
     The gripper channel is the commanded opening (0.08 open, 0.0 closing on an object with the force
-    limit), the signal a kinesthetic-teaching button produces and the executor replays.
+    limit), the signal a kinesthetic-teaching button produces and the executor replays. The first
+    contact past the executor's safety limits (:func:`core.robot.execute.force_limit`) is noted
+    in the recording's ``meta["safety"]`` (None if there was none).
     """
 
     def __init__(self, world: World, rate: float = 100.0) -> None:
@@ -158,6 +167,7 @@ class Recorder:
         self._objects: list[dict] = []
         self._count = 0
         self._t0 = 0.0
+        self._safety: str | None = None
 
     def start(self) -> None:
         """Begin a recording: snapshot the objects (the frames) and sample from now on."""
@@ -182,6 +192,12 @@ class Recorder:
         self._pos.append(pos)
         self._quat.append(quat)
         self._grip.append(self.world.arm.gripper_command)
+        if self._safety is None:  # the first contact past the executor's safety limits
+            for f, link, other in contact_forces(self.world):
+                if f > force_limit(link, other):
+                    self._safety = (f"{f:.0f} N between {link} and {other} at "
+                                    f"t = {self.world.time - self._t0:.1f} s")
+                    break
 
     def discard(self) -> None:
         """Drop the samples taken so far and stop."""
@@ -197,7 +213,7 @@ class Recorder:
             raise ValueError("a recording needs at least two samples; record for longer")
         scene = self.world.scene
         info = {"scene": scene.name if scene else None, "seed": scene.seed if scene else None,
-                "gripper_signal": "command", **meta}
+                "gripper_signal": "command", "safety": self._safety, **meta}
         rec = Recording(np.array(self._t) - self._t[0], np.array(self._pos), np.array(self._quat),
                         np.array(self._grip), objects=self._objects,
                         objects_end=self.world.objects_truth(), meta=info, rate=self.rate)
