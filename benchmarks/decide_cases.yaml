@@ -1,14 +1,17 @@
 # Decision test set for the reasoner (core.vlm) and `benchmarks/decide.py`.
 #
-# Each case: {command, scene, expect, skill?, bindings?, missing?, heldout?}
-#   expect: match | compose | request_demo | clarify | reply
+# Each case: {command, scene, expect, skill?, bindings?, missing?, steps?, heldout?, batch?}
+#   expect: match | compose | request_demo | clarify | reply | plan (steps: one case each,
+#   without command and scene)
 #   At the reasoner's level request_demo is a `no_match` (missing capability) and compose is a
 #   `no_match` plus a composition proposal.
 # Skills: the seed library, pick_and_place (roles object, target; demonstrated apple -> plate)
 # and pick_and_pour (roles source, target; potted_meat_can -> cracker_box); see
 # core.vlm.cases.seed_schemas. Run: `python -m core.vlm.cases` (prints accuracy as JSON).
 # `heldout: true` cases were written before any tuning of the embedded reasoner and never tuned on
-# (batch 1: before the reasoner existed; batch 2: later, run once and left as it scored).
+# (batch 1: before the reasoner existed; batch 2: later, run once and left as it scored;
+# batch 3: written for the sentence-level reader and the semantic gate before they were tuned,
+# run once at the end and left as it scored).
 version: 1
 
 scenes:   # name -> list of objects (a scene file's `objects:` list)
@@ -103,8 +106,10 @@ cases:
   # The reasoner proposes pick_and_pour.source + .target with pick_and_place.target here, but the
   # compatibility constraint rejects it for the seed models (the pour source frame and the place
   # target frame disagree dimension-wise during the approach), so the right answer is a request.
-  - {command: "pour the meat can into the cracker box and then put it on the plate", scene: tabletop, expect: request_demo, missing: pour+place, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
-  - {command: "empty the spam into the box and place it on the plate afterwards", scene: tabletop, expect: request_demo, missing: pour+place, bindings: {source: potted_meat_can, target: cracker_box, target_2: plate}}
+  # (Before plans existed these two were composition requests, refused by the compatibility
+  # constraint; a compound command is now a plan: pour, then place the can.)
+  - {command: "pour the meat can into the cracker box and then put it on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {command: "empty the spam into the box and place it on the plate afterwards", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
   # --- clarify: object not in view or ambiguous
   - {command: "put the banana on the plate", scene: tabletop, expect: clarify}
   - {command: "put the apple on the plate", scene: no_plate, expect: clarify}
@@ -180,3 +185,69 @@ heldout:
   - {heldout: true, batch: 2, command: "good morning!", scene: tabletop, expect: reply}
   - {heldout: true, batch: 2, command: "what skills have you learned so far?", scene: tabletop, expect: reply}
   - {heldout: true, batch: 2, command: "great work, thanks a lot", scene: tabletop, expect: reply}
+  # batch 3: paraphrases, typos, negations, questions and hypotheticals, spatial relations,
+  # affordance violations, compound commands (written before tuning, never tuned on)
+  - {heldout: true, batch: 3, command: "kindly lift the apple and set it onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "can you move the red apple over to the dish?", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "put the fruit down on top of the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "place the spam in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "tilt the meat can over the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "I want the contents of the potted meat can in the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "deposit the bearing ring into the ring box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 3, command: "could you please get the ring into its box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 3, command: "empty the coffee can into the cracker box, please", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "stick the apple in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "put the aple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "pour the meat can into the crakcer box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "plaec the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "put the apple on the plaet", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "pur the spam into the box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "put teh apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 3, command: "do not put the apple on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "never pour the meat can into the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "please don't touch the apple", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "put the apple in the cracker box, not on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "don't put the apple on the plate, put it in the cracker box instead", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "put the meat can on the plate instead of the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {heldout: true, batch: 3, command: "what would you do if I asked you to pour the spam into the box?", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "could you theoretically put the apple on the plate?", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "is the apple on the plate?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "can I put the apple on the plate myself?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "where is the cracker box?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "if the plate is empty, put the apple on it", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "put the apple underneath the plate", scene: tabletop, expect: request_demo, missing: place under}
+  - {heldout: true, batch: 3, command: "place the apple beside the cracker box", scene: tabletop, expect: request_demo, missing: place next to}
+  - {heldout: true, batch: 3, command: "set the meat can behind the plate", scene: tabletop, expect: request_demo, missing: place behind}
+  - {heldout: true, batch: 3, command: "move the apple in front of the cracker box", scene: tabletop, expect: request_demo, missing: place in front of}
+  - {heldout: true, batch: 3, command: "put the apple between the plate and the cracker box", scene: tabletop, expect: request_demo, missing: place between}
+  - {heldout: true, batch: 3, command: "put the apple on the left side of the plate", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 3, command: "put the ring near the station", scene: ring_station, expect: request_demo, missing: place next to}
+  - {heldout: true, batch: 3, command: "put the apple on the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 3, command: "pour the apple into the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "pour the meat can onto the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "put the meat can on the apple", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "put the plate in the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "put the apple on the bearing ring", scene: mixed, expect: clarify}
+  - {heldout: true, batch: 3, command: "place the ring box on the plate", scene: mixed, expect: clarify}
+  - {heldout: true, batch: 3, command: "pour the ring into the ring box", scene: mixed, expect: clarify}
+  - {heldout: true, batch: 3, command: "put the apple on the plate and then put the meat can in the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: cracker_box}}]}
+  - {heldout: true, batch: 3, command: "first pour the spam into the cracker box, then place it on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {heldout: true, batch: 3, command: "take the apple, put it on the plate, and then wipe the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: request_demo, missing: wipe}]}
+  - {heldout: true, batch: 3, command: "put the apple on the plate and then stack the meat can on the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: request_demo, missing: stack}]}
+  - {heldout: true, batch: 3, command: "put the apple in the cracker box after pouring the meat can into the master chef can", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}]}
+  - {heldout: true, batch: 3, command: "pour the meat can into the cracker box and put the apple on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}]}
+  - {heldout: true, batch: 3, command: "shake the meat can and then pour it into the cracker box", scene: tabletop, expect: request_demo, missing: shake}
+  - {heldout: true, batch: 3, command: "put the apple and the meat can on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {heldout: true, batch: 3, command: "put the apple on the plate then the bearing ring in the ring box", scene: mixed, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}]}
+  - {heldout: true, batch: 3, command: "balance the apple on top of the master chef can", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 3, command: "swap the positions of the apple and the plate", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 3, command: "hide the meat can under the cracker box", scene: tabletop, expect: request_demo, missing: place under}
+  - {heldout: true, batch: 3, command: "push the plate next to the apple", scene: tabletop, expect: request_demo, missing: push}
+  - {heldout: true, batch: 3, command: "nice work!", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "what's your name?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "asdkj qwe zzk", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "hmm, let me think", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 3, command: "put it on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 3, command: "pour the spam into the can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 3, command: "put the ring onto the peg", scene: ring_station, expect: request_demo, missing: insert}
+  - {heldout: true, batch: 3, command: "fit the bearing over the spindle", scene: ring_station, expect: request_demo, missing: insert}
