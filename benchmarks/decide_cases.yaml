@@ -135,6 +135,39 @@ cases:
   - {command: "goodbye", scene: tabletop, expect: reply}
   - {command: "help", scene: tabletop, expect: reply}
 
+  # --- sentence level (tuned): relations, negations, moods, affordances, plans, typos
+  - {command: "arrange the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "slide the apple onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "hide the apple under the plate", scene: tabletop, expect: request_demo, missing: place under}
+  - {command: "put the apple next to the plate", scene: tabletop, expect: request_demo, missing: place next to}
+  - {command: "put the apple behind the cracker box", scene: tabletop, expect: request_demo, missing: place behind}
+  - {command: "put the apple to the left of the plate", scene: tabletop, expect: request_demo, missing: place to the left of}
+  - {command: "move the apple to the left", scene: tabletop, expect: request_demo, missing: move left}
+  - {command: "swap the apple and the plate", scene: tabletop, expect: request_demo, missing: swap}
+  - {command: "pour the apple into the plate", scene: tabletop, expect: clarify}
+  - {command: "put the cracker box on the apple", scene: tabletop, expect: clarify}
+  - {command: "pour the potted meat can into the plate", scene: tabletop, expect: clarify}
+  - {command: "put the apple on the plate and then push it gently", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: request_demo, missing: push}]}
+  - {command: "put the apple on the plate and the meat can in the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: cracker_box}}]}
+  - {command: "first pour the meat can into the cracker box, then put it on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {command: "before pouring the meat can into the box, put the apple on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}]}
+  - {command: "put the apple and the can on the plate", scene: tabletop, expect: clarify}
+  - {command: "put the bearing ring onto the shaft of the station and push it down", scene: ring_station, expect: request_demo, missing: insert}
+  - {command: "don't put the apple on the plate", scene: tabletop, expect: clarify}
+  - {command: "don't pour the meat can, put it on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {command: "put the apple on the plate, not in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "what would happen if you put the apple on the plate?", scene: tabletop, expect: clarify}
+  - {command: "suppose you poured the spam into the cracker box", scene: tabletop, expect: clarify}
+  - {command: "can you tell me what you see?", scene: tabletop, expect: reply}
+  - {command: "could you pour the meat can into the cracker box?", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {command: "the apple is on the plate", scene: tabletop, expect: reply}
+  - {command: "put the appel on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {command: "plcae the apple on the craker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {command: "transfer the contents of the spam can into the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {command: "pour the can into the box after putting the apple on the plate", scene: tabletop, expect: clarify}
+  - {command: "hello", scene: two_apples, expect: reply}
+  - {command: "xkcd qwerty blorp", scene: tabletop, expect: reply}
+
 heldout:
   - {heldout: true, command: "could you set the apple down on the dish please", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
   - {heldout: true, command: "grab the apple and drop it onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}

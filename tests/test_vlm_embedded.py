@@ -86,16 +86,18 @@ def test_reply_lists_skills_and_objects(reasoner, scenes):
     assert reasoner.match("hello", scenes["tabletop"], SKILLS).kind == "reply"
 
 
-def test_composition_of_pour_then_place(reasoner, scenes):
+def test_pour_then_place_is_a_plan_not_a_composition(reasoner, scenes):
+    # Before plans, this compound command was a composition of three frames (which the
+    # compatibility constraint refused); it is now two steps, the second binding "it".
     cmd = "pour the meat can into the cracker box and then put it on the plate"
     r = reasoner.match(cmd, scenes["tabletop"], SKILLS)
-    assert r.kind == "no_match" and r.missing == "pour+place"
-    p = reasoner.propose_composition(cmd, scenes["tabletop"], SKILLS)
-    assert [(q.skill, q.frame_role, q.role) for q in p.parts] == [
-        ("pick_and_pour", "source", "source"), ("pick_and_pour", "target", "target"),
-        ("pick_and_place", "target", "target_2")]
-    assert p.bindings == {"source": "potted_meat_can", "target": "cracker_box",
-                          "target_2": "plate"}
+    assert r.kind == "plan"
+    assert [(s.kind, s.skill, s.bindings) for s in r.steps] == [
+        ("match", "pick_and_pour", {"source": "potted_meat_can", "target": "cracker_box"}),
+        ("match", "pick_and_place", {"object": "potted_meat_can", "target": "plate"})]
+    assert [s.command for s in r.steps] == ["pour the meat can into the cracker box",
+                                            "put the meat can on the plate"]
+    assert reasoner.propose_composition(cmd, scenes["tabletop"], SKILLS) is None
 
 
 def test_composition_takes_grasp_and_insert_from_two_skills(reasoner, scenes):

@@ -1,4 +1,10 @@
-"""The decision tree: match one skill, else compose two, else ask for a demonstration."""
+"""The decision tree: match one skill, else compose two, else ask for a demonstration; a
+compound command is a ``plan`` whose steps each go through the tree.
+
+Every backend's match and composition passes the semantic gate (:mod:`core.vlm.gate`) before it
+can become an executable decision; a backend failure (:class:`~core.vlm.reasoner.ReasonerError`)
+becomes a ``reply`` that says why.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +15,16 @@ import numpy as np
 from core.assistant.frames import skill_convention
 from core.perception.types import Observation
 from core.tpkmp import KMP, compatibility, compose, retime
-from core.vlm.reasoner import CompositionProposal, DecisionError, Reasoner
+from core.vlm.gate import check_composition, check_match
+from core.vlm.language import parse
+from core.vlm.reasoner import CompositionProposal, DecisionError, Reasoner, ReasonerError
 from core.vlm.schema import SkillSchema
 from skill_library.library import SkillLibrary
 from skill_library.skill import Skill, make_provenance
 
 __all__ = ["Decision", "composed_schema", "decide"]
+
+EXECUTABLE = ("match", "compose")
 
 
 @dataclass
@@ -24,7 +34,7 @@ class Decision:
     Attributes
     ----------
     decision : str
-        ``match``, ``compose``, ``request_demo``, ``clarify`` or ``reply``.
+        ``match``, ``compose``, ``request_demo``, ``clarify``, ``reply`` or ``plan``.
     message : str
         What to tell the user.
     skill : str or None
@@ -38,6 +48,15 @@ class Decision:
         For ``request_demo``: the missing capability.
     composed : Skill or None
         The composed skill (not yet in the library).
+    steps : list of Decision
+        For ``plan`` (and a ``request_demo`` or ``clarify`` that stands for one): the steps in
+        execution order, each a match, compose, request_demo or clarify.
+    command : str or None
+        The command as decided, a standalone sentence (a plan's steps joined by "and then").
+    slot : dict or None
+        For ``clarify``: what the answer fills in (:func:`core.vlm.followup.resume`).
+    confidence : float
+        In [0, 1]; executable decisions below the session's threshold are confirmed first.
     """
 
     decision: str
@@ -49,11 +68,28 @@ class Decision:
     reason: str = ""
     composed: Skill | None = None
     report: object = None
+    steps: list[Decision] = field(default_factory=list)
+    command: str | None = None
+    slot: dict | None = None
+    confidence: float = 0.0
 
     def to_dict(self) -> dict:
         return {"decision": self.decision, "skill": self.skill, "bindings": dict(self.bindings),
                 "composition": self.composition, "message": self.message,
-                "missing": self.missing, "reason": self.reason}
+                "missing": self.missing, "reason": self.reason,
+                "confidence": round(float(self.confidence), 3),
+                "steps": [s.to_dict() for s in self.steps], "command": self.command}
+
+    def summary(self) -> str:
+        """One line naming what would run: 'pick_and_place (object=apple, target=plate)'."""
+        if self.decision in EXECUTABLE:
+            return f"{self.skill} (" + ", ".join(f"{r}={lb}" for r, lb in
+                                                 self.bindings.items()) + ")"
+        if self.decision == "plan":
+            return "; ".join(f"{i + 1}. {s.summary()}" for i, s in enumerate(self.steps))
+        if self.decision == "request_demo":
+            return f"a demonstration of {self.missing}"
+        return self.decision
 
 
 def composed_schema(proposal: CompositionProposal, sources: list[SkillSchema],
@@ -201,39 +237,111 @@ def try_composition(proposal: CompositionProposal, library: SkillLibrary,
 
 def decide(command: str, observation: Observation, library: SkillLibrary,
            reasoner: Reasoner) -> Decision:
-    """Walk the decision tree for ``command`` in ``observation`` (nothing is executed)."""
+    """Walk the decision tree for ``command`` in ``observation`` (nothing is executed).
+
+    A compound command ("put the apple on the plate and then push it") is split by
+    :func:`core.vlm.language.parse` for every backend; each step goes through the tree. The plan
+    is a ``clarify`` when a step is unclear (asked before anything moves) and a
+    ``request_demo`` when its first step needs a demonstration (nothing can run before it).
+    """
+    reading = parse(command, observation.labels())
     schemas = library.schemas()
+    if reading.mood == "command" and len(reading.clauses) > 1:
+        steps = [_decide_one(c.text(), observation, library, reasoner, schemas)
+                 for c in reading.clauses]
+        return plan_decision(steps)
+    return _decide_one(command, observation, library, reasoner, schemas)
+
+
+def plan_decision(steps: list[Decision]) -> Decision:
+    """Combine the decisions of a compound command's steps (see :func:`decide`)."""
+    live = [s for s in steps if s.decision != "reply"] or steps[:1]
+    if len(live) == 1:
+        return live[0]
+    joined = " and then ".join(s.command or "" for s in live)
+    for k, s in enumerate(live):
+        if s.decision == "clarify":
+            return Decision("clarify", s.message if len(live) == 1 else
+                            f"Before I start (step {k + 1}, {s.command}): {s.message}",
+                            reason=s.reason, steps=live, command=joined, slot=s.slot,
+                            confidence=s.confidence)
+    gaps = [s for s in live if s.decision == "request_demo"]
+    conf = min([s.confidence for s in live if s.decision in EXECUTABLE] or [0.5])
+    if live[0].decision == "request_demo":
+        rest = "; ".join(s.command or "" for s in live[1:])
+        return Decision("request_demo", f"{live[0].message} (After that: {rest}.)",
+                        missing=live[0].missing, reason=live[0].reason, steps=live,
+                        command=joined, composition=live[0].composition, confidence=conf)
+    lines = []
+    for k, s in enumerate(live):
+        what = s.summary() if s.decision in EXECUTABLE else \
+            f"no skill yet for {s.missing}: I will ask you to demonstrate it then"
+        lines.append(f"{k + 1}. {s.command}: {what}")
+    return Decision("plan", f"Plan of {len(live)} steps: " + "; ".join(lines) + ".",
+                    missing=gaps[0].missing if gaps else None, steps=live, command=joined,
+                    reason=f"{len(live)} steps", confidence=conf)
+
+
+def _failure(exc: Exception, what: str) -> Decision:
+    msg = f"{what}: {exc}"
+    return Decision("reply", f"I could not make a decision ({msg}). Nothing was executed.",
+                    reason=msg)
+
+
+def _decide_one(command: str, observation: Observation, library: SkillLibrary,
+                reasoner: Reasoner, schemas: list[SkillSchema]) -> Decision:
+    """The tree for one action: match (gated), else compose (gated, compatible), else request."""
     try:
         m = reasoner.match(command, observation, schemas)
+        m = check_match(command, observation, schemas, m)
     except DecisionError as exc:
-        return Decision("reply", f"I could not make a valid decision: {exc}", reason=str(exc))
+        return _failure(exc, "invalid decision")
+    except ReasonerError as exc:
+        return _failure(exc, f"the {getattr(reasoner, 'name', 'reasoner')} reasoner failed")
+    if m.kind == "plan":  # a backend that plans on its own: each step through the tree
+        return plan_decision([_decide_one(s.command or command, observation, library, reasoner,
+                                          schemas) for s in m.steps])
+    cmd = m.command or command
     if m.kind == "reply":
-        return Decision("reply", m.text or "", reason=m.reason)
+        return Decision("reply", m.text or "", reason=m.reason, command=cmd,
+                        confidence=m.score)
     if m.kind == "clarify":
-        return Decision("clarify", m.question or "Which object do you mean?", reason=m.reason)
+        return Decision("clarify", m.question or "Which object do you mean?", reason=m.reason,
+                        command=cmd, slot=m.slot, confidence=m.score)
     if m.kind == "match":
         return Decision("match", f"Using **{m.skill}** with "
                         + ", ".join(f"{r} = `{lb}`" for r, lb in m.bindings.items()) + ".",
-                        skill=m.skill, bindings=dict(m.bindings), reason=m.reason)
+                        skill=m.skill, bindings=dict(m.bindings), reason=m.reason, command=cmd,
+                        confidence=m.score)
     missing = m.missing or "this task"
     info = {name: {"frames": library.load(name).frame_names} for name in library.names()}
-    proposal = reasoner.propose_composition(command, observation, schemas, info)
+    try:
+        proposal = reasoner.propose_composition(command, observation, schemas, info)
+    except DecisionError as exc:
+        return _failure(exc, "invalid composition")
+    except ReasonerError as exc:
+        return _failure(exc, f"the {getattr(reasoner, 'name', 'reasoner')} reasoner failed")
     composition = None
+    missing_reason = ""
+    if proposal is not None:
+        by_name = {s.skill_name: s for s in schemas}
+        verdict = check_composition(command, observation, schemas, proposal, composed_schema(
+            proposal, [by_name[p.skill] for p in proposal.parts]))
+        parts = " + ".join(f"{p.skill}.{p.frame_role}" for p in proposal.parts)
+        if not verdict.ok:
+            missing_reason = f" The composition {parts} was rejected: {verdict.reason}."
+            proposal = None
     if proposal is not None:
         ok, composition, skill, report = try_composition(proposal, library)
-        parts = " + ".join(f"{p.skill}.{p.frame_role}" for p in proposal.parts)
         if ok:
-            verdict = report.reason if hasattr(report, "reason") else "compatible"
+            verdict_text = report.reason if hasattr(report, "reason") else "compatible"
             return Decision("compose", f"No single skill fits; composing {parts} "
-                            f"(compatible: {verdict}).", skill=skill.name,
+                            f"(compatible: {verdict_text}).", skill=skill.name,
                             bindings={p.role: proposal.bindings[p.role] for p in proposal.parts},
                             composition=composition, reason=proposal.reason, composed=skill,
-                            report=report)
+                            report=report, command=cmd, confidence=proposal.score)
         missing_reason = f" The composition {parts} is not compatible: {report.reason}."
-    else:
-        missing_reason = ""
     request = reasoner.demo_request(command, missing)
     return Decision("request_demo", request.message, missing=missing, composition=composition,
-                    reason=(m.reason + missing_reason).strip())
-
-
+                    reason=(m.reason + missing_reason).strip(), command=cmd,
+                    confidence=m.score)

@@ -1,8 +1,9 @@
 """Run the decision test set (``benchmarks/decide_cases.yaml``) through a reasoner's ``match``.
 
-``python -m core.vlm.cases [FILE] [--reasoner NAME] [--verbose]`` prints one JSON object: accuracy
-on the tuned and the held-out sections and the failures. At this level ``request_demo`` is a
-``no_match`` and ``compose`` a ``no_match`` followed by a valid composition proposal.
+``python -m core.vlm.cases [FILE] [--reasoner NAME]`` prints one JSON object: accuracy on the
+tuned and the held-out sections (per batch) and the failures. At this level ``request_demo`` is a
+``no_match``, ``compose`` a ``no_match`` followed by a valid composition proposal, and ``plan`` a
+plan whose steps are judged one by one.
 """
 
 from __future__ import annotations
@@ -57,10 +58,29 @@ def load_cases(path: str | Path = DEFAULT) -> tuple[dict[str, Observation], list
 
 def judge(reasoner: Reasoner, case: dict, obs: Observation,
           skills: list[SkillSchema]) -> tuple[bool, dict]:
-    """Whether the reasoner decides ``case`` as expected, and what it decided."""
+    """Whether the reasoner decides ``case`` as expected, and what it decided.
+
+    A ``plan`` case lists one expectation per step (each judged on the step's own command); a
+    compound command whose first step is a gap is a ``request_demo`` case.
+    """
     r = reasoner.match(case["command"], obs, skills)
+    return _judge(reasoner, case, r, obs, skills)
+
+
+def _judge(reasoner: Reasoner, case: dict, r, obs: Observation,
+           skills: list[SkillSchema]) -> tuple[bool, dict]:
     got = r.to_dict()
     expect = case["expect"]
+    if expect == "plan":
+        steps = case.get("steps", [])
+        if r.kind != "plan" or len(r.steps) != len(steps):
+            return False, got
+        oks = [_judge(reasoner, {**sc, "command": st.command or case["command"]}, st, obs,
+                      skills)[0] for sc, st in zip(steps, r.steps, strict=True)]
+        return all(oks), got
+    if r.kind == "plan" and expect == "request_demo":
+        return _judge(reasoner, {**case, "command": r.steps[0].command or case["command"]},
+                      r.steps[0], obs, skills)
     if expect == "match":
         ok = (r.kind == "match" and r.skill == case.get("skill")
               and (case.get("bindings") is None or r.bindings == case["bindings"]))
@@ -76,7 +96,7 @@ def judge(reasoner: Reasoner, case: dict, obs: Observation,
                                    or sorted(prop.bindings.values())
                                    == sorted(case["bindings"].values()))
     else:
-        ok = r.kind == {"clarify": "clarify", "reply": "reply"}[expect]
+        ok = r.kind == {"clarify": "clarify", "reply": "reply", "match": "match"}.get(expect)
     return ok, got
 
 

@@ -47,7 +47,7 @@ __all__ = [
     "validate_match",
 ]
 
-KINDS = ("match", "no_match", "clarify", "reply")
+KINDS = ("match", "no_match", "clarify", "reply", "plan")
 
 
 class DecisionError(ValueError):
@@ -65,8 +65,8 @@ class MatchResult:
     Attributes
     ----------
     kind : str
-        ``match`` (skill + bindings), ``no_match`` (missing capability), ``clarify`` (question)
-        or ``reply`` (text).
+        ``match`` (skill + bindings), ``no_match`` (missing capability), ``clarify`` (question),
+        ``reply`` (text) or ``plan`` (``steps``, one result per step of a compound command).
     skill : str or None
         The matched skill's name.
     bindings : dict of str to str
@@ -81,6 +81,12 @@ class MatchResult:
         Why (one or two sentences).
     refused : bool
         True when a backend produced nothing valid and this is a safe refusal (kind ``reply``).
+    steps : list of MatchResult
+        For plan: the steps in execution order (each match, no_match or clarify).
+    command : str or None
+        The command this result decides, as a standalone sentence (a plan step's own text).
+    slot : dict or None
+        For clarify: what the answer fills in (see :mod:`core.vlm.followup`).
     """
 
     kind: str
@@ -92,12 +98,16 @@ class MatchResult:
     score: float = 0.0
     reason: str = ""
     refused: bool = False
+    steps: list[MatchResult] = field(default_factory=list)
+    command: str | None = None
+    slot: dict | None = None
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "skill": self.skill, "bindings": dict(self.bindings),
                 "missing": self.missing, "question": self.question, "text": self.text,
                 "score": round(float(self.score), 4), "reason": self.reason,
-                "refused": self.refused}
+                "refused": self.refused, "steps": [s.to_dict() for s in self.steps],
+                "command": self.command}
 
 
 @dataclass
@@ -201,6 +211,13 @@ def validate_match(result: MatchResult, observation: Observation,
     elif result.kind == "clarify":
         if not result.question:
             raise DecisionError("clarify must carry a question")
+    elif result.kind == "plan":
+        if not result.steps:
+            raise DecisionError("a plan needs at least one step")
+        for step in result.steps:
+            if step.kind == "plan":
+                raise DecisionError("a plan step cannot itself be a plan")
+            validate_match(step, observation, skills)
     elif not result.text:
         raise DecisionError("reply must carry a text")
     return result

@@ -16,6 +16,7 @@ from core.perception.types import Observation
 __all__ = [
     "ACTIONS",
     "PHASES",
+    "RELATIONS",
     "Parameter",
     "Primitive",
     "SchemaError",
@@ -27,6 +28,10 @@ ACTIONS = ("pick_and_place", "pick_and_pour", "insert", "pick", "composed")
 
 PHASES = ("grasp", "place", "pour", "insert", "release", "approach", "retreat")
 """Known primitive names."""
+
+RELATIONS = ("on", "in", "over", "to", "toward", "under", "next_to", "behind", "in_front_of",
+             "left_of", "right_of", "between", "around", "against", "above", "away")
+"""Spatial relations a skill's goal can realise (``SkillSchema.relations``)."""
 
 _NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
 
@@ -93,6 +98,9 @@ class SkillSchema:
         One of :data:`ACTIONS` (matching metadata).
     verbs : list of str
         Verbs that name this skill (matching metadata).
+    relations : list of str
+        The spatial relations of :data:`RELATIONS` the goal was demonstrated for (empty: what
+        the goal phase does, e.g. on/in for a place).
     """
 
     skill_name: str
@@ -105,6 +113,7 @@ class SkillSchema:
     object_order: list[str]
     action: str = "pick_and_place"
     verbs: list[str] = field(default_factory=list)
+    relations: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.primitive_skills = [p if isinstance(p, Primitive) else _primitive(p, i)
@@ -115,6 +124,7 @@ class SkillSchema:
         self.preconditions = [str(s) for s in self.preconditions]
         self.postconditions = [str(s) for s in self.postconditions]
         self.verbs = [str(v) for v in self.verbs]
+        self.relations = [str(r) for r in self.relations]
         self.validate()
 
     # ------------------------------------------------------------- checks
@@ -131,6 +141,10 @@ class SkillSchema:
                               f"expected one of {', '.join(ACTIONS)}")
         if not self.parameters:
             raise SchemaError(f"{self.skill_name}: field 'parameters' is empty")
+        for rel in self.relations:
+            if rel not in RELATIONS:
+                raise SchemaError(f"{self.skill_name}: field 'relations' has {rel!r}, expected "
+                                  f"some of {', '.join(RELATIONS)}")
         for role, par in self.parameters.items():
             if not _NAME.match(role):
                 raise SchemaError(f"{self.skill_name}: parameters role {role!r} is not snake_case")
@@ -188,6 +202,7 @@ class SkillSchema:
             "object_order": list(self.object_order),
             "action": self.action,
             "verbs": list(self.verbs),
+            **({"relations": list(self.relations)} if self.relations else {}),
         }
 
     @classmethod
@@ -215,6 +230,7 @@ class SkillSchema:
             object_order=list(d["object_order"]),
             action=d.get("action", "pick_and_place"),
             verbs=list(d.get("verbs", [])),
+            relations=list(d.get("relations", [])),
         )
 
     def to_tool(self, observation: Observation) -> dict:
