@@ -27,6 +27,9 @@ from skill_library.library import SkillLibrary
 
 __all__ = ["AppConfig", "ClaspApp", "make_app", "run_app"]
 
+LOADING_NOTICE = 1.0
+"""Seconds after which a reasoner still loading at start is announced in the chat."""
+
 Job = Callable[[Callable[[], bool]], object]
 """A core job: called with ``should_stop`` in a worker thread; its return value is reported."""
 
@@ -46,6 +49,7 @@ class AppConfig:
     perception: str = "truth"
     assistant: Assistant | None = None
     cursor_blink: bool = True
+    reasoner_config: str | Path | None = None
 
 
 class ClaspApp(App):
@@ -71,8 +75,8 @@ class ClaspApp(App):
             self.assistant._sink = self._emit
         else:
             self.assistant = Assistant(library=c.library, scene=c.scene, seed=c.seed,
-                                       perception=c.perception, reasoner=c.reasoner or "embedded",
-                                       emit=self._emit)
+                                       perception=c.perception, reasoner=c.reasoner,
+                                       reasoner_config=c.reasoner_config, emit=self._emit)
         self.busy = False
         self.job_name = ""
         self.last_objects: list[dict] = []
@@ -111,6 +115,42 @@ class ClaspApp(App):
         for scene in ("tabletop", "ring_station"):
             yield SystemCommand(f"Scene: {scene}", f"Load the {scene} workcell",
                                 lambda s=scene: self.submit(f"/scene {s}"))
+
+    def on_mount(self) -> None:
+        self._load_reasoner()
+
+    @work(thread=True, group="reasoner", exit_on_error=False)
+    def _load_reasoner(self) -> None:
+        """Load the reasoner's model off the UI thread at start, so the first command does not
+        wait for it; a load slower than LOADING_NOTICE seconds is announced."""
+        reasoner = self.assistant.reasoner
+        load = getattr(reasoner, "load", None)
+        if load is None:
+            return
+        name = getattr(reasoner, "name", "reasoner")
+        done, told = threading.Event(), threading.Event()
+
+        def notice() -> None:
+            if not done.is_set():
+                told.set()
+                self._emit(Event("info", f"loading reasoner ({name})...",
+                                 {"progress": "reasoner", "state": "loading", "reasoner": name}))
+
+        timer = threading.Timer(LOADING_NOTICE, notice)
+        timer.daemon = True
+        timer.start()
+        try:
+            load()
+        except Exception as exc:  # a reasoner that cannot load says why; the app stays up
+            done.set()
+            self._emit(Event("error", f"reasoner {name}: {exc}", {"reason": str(exc)}))
+            return
+        finally:
+            done.set()
+            timer.cancel()
+        if told.is_set():
+            self._emit(Event("info", f"reasoner ({name}) ready",
+                             {"progress": "reasoner", "state": "ready", "reasoner": name}))
 
     # ------------------------------------------------------------------ core jobs
     def _emit(self, event: Event) -> None:
@@ -157,6 +197,8 @@ class ClaspApp(App):
             self.notify(ev.message, title="error", severity="error", timeout=8)
         elif ev.kind == "compatibility":
             self.notify("F3 plots this compatibility check", timeout=4)
+        elif ev.kind == "clarify" and ev.data.get("confirm"):
+            self.notify("answer yes to go ahead, no to cancel", timeout=6)
         self.chat.show_event(ev)
         top = self.screen
         if top is not self.chat and hasattr(top, "show_event"):
@@ -281,10 +323,19 @@ def make_app(config: AppConfig | None = None, **kwargs) -> ClaspApp:
 
 
 def run_app(library: str | Path | None = None, scene: str = "tabletop", seed: int | None = None,
-            reasoner: str | None = None, perception: str = "truth") -> int:
+            reasoner: str | None = None, perception: str = "truth",
+            reasoner_config: str | Path | None = None) -> int:
     """Run the TUI until the user quits; returns the exit code."""
-    app = make_app(library=library, scene=scene, seed=seed, reasoner=reasoner,
-                   perception=perception)
+    import sys
+
+    from core.vlm.reasoner import ReasonerError
+
+    try:
+        app = make_app(library=library, scene=scene, seed=seed, reasoner=reasoner,
+                       perception=perception, reasoner_config=reasoner_config)
+    except ReasonerError as exc:
+        print(f"clasp: {exc}", file=sys.stderr)
+        return 2
     try:
         code = app.run()
     finally:

@@ -23,6 +23,13 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--library", metavar="DIR", help="skill library directory")
 
 
+def _reasoner_config(p: argparse.ArgumentParser, default: str | None = None) -> None:
+    p.add_argument("--reasoner-config", metavar="FILE", default=default,
+                   help="reasoner settings (YAML: reasoner, base_url, model, model_path, ...); "
+                        "or CLASP_OPENAI_BASE_URL / CLASP_OPENAI_MODEL / CLASP_OPENAI_API_KEY / "
+                        "CLASP_MODEL_PATH")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="clasp",
@@ -37,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reasoner backend (default: embedded, or the config file's)")
     p.add_argument("--perception", default="truth", choices=["vision", "manual", "truth"],
                    help="where object poses come from (default: truth)")
+    _reasoner_config(p)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser("run", help=SUBCOMMANDS["run"])
@@ -44,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
     _common(r)
     r.add_argument("--json", action="store_true", help="one JSON event per line")
     r.add_argument("--reasoner", default=None, choices=["embedded", "transformers", "openai"])
+    _reasoner_config(r, argparse.SUPPRESS)
+    r.add_argument("--yes", action="store_true",
+                   help="run decisions without asking 'Shall I ...?' when unsure")
 
     d = sub.add_parser("decide", help=SUBCOMMANDS["decide"])
     d.add_argument("cmd", metavar="CMD")
@@ -51,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(d)
     d.add_argument("--json", action="store_true")
     d.add_argument("--reasoner", default=None, choices=["embedded", "transformers", "openai"])
+    _reasoner_config(d, argparse.SUPPRESS)
 
     lib = sub.add_parser("library", help=SUBCOMMANDS["library"], add_help=False)
     lib.add_argument("rest", nargs=argparse.REMAINDER)
@@ -77,16 +89,19 @@ def main(argv: list[str] | None = None) -> int:
             from core.assistant.runner import run_file
 
             return run_file(args.file, library=args.library, as_json=args.json,
-                            reasoner=args.reasoner)
+                            reasoner=args.reasoner, reasoner_config=args.reasoner_config,
+                            yes=args.yes)
         if args.command == "decide":
             from core.assistant.runner import decide_main
 
             return decide_main(args.cmd, scene=args.scene, library=args.library,
-                               as_json=args.json, reasoner=args.reasoner)
+                               as_json=args.json, reasoner=args.reasoner,
+                               reasoner_config=args.reasoner_config)
         from clasp_tui.app import run_app
 
         return run_app(library=args.library, scene=args.scene, seed=args.seed,
-                       reasoner=args.reasoner, perception=args.perception)
+                       reasoner=args.reasoner, perception=args.perception,
+                       reasoner_config=args.reasoner_config)
     except KeyboardInterrupt:
         return 130
 

@@ -17,13 +17,17 @@ def format_event(ev: Event) -> str:
 
 
 def run_file(path: str, library: str | None = None, as_json: bool = False,
-             reasoner: str | None = None, out=None) -> int:
+             reasoner: str | None = None, out=None, reasoner_config: str | None = None,
+             yes: bool = False) -> int:
     """Run a scripted command file; returns 0 if no error event occurred, else 1.
 
     One chat line per line; ``#`` comments; ``/scene NAME [--seed N]``, ``/perception MODE``,
-    ``/library DIR``; a demonstration request is answered by the next line.
+    ``/library DIR``; a demonstration request or a question ("Shall I ...?") is answered by
+    the next line (``yes=True`` runs unsure decisions without asking).
     """
+    from core.assistant.plan import CONFIRM_BELOW
     from core.assistant.session import Assistant
+    from core.vlm.reasoner import ReasonerError
 
     out = out or sys.stdout
     try:
@@ -36,7 +40,13 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
         print(ev.to_json() if as_json else format_event(ev), file=out, flush=True)
 
     errors = 0
-    assistant = Assistant(library=library, reasoner=reasoner or "embedded", emit=emit)
+    try:
+        assistant = Assistant(library=library, reasoner=reasoner, emit=emit,
+                              reasoner_config=reasoner_config,
+                              confirm_below=0.0 if yes else CONFIRM_BELOW)
+    except ReasonerError as exc:
+        print(f"clasp run: {exc}", file=sys.stderr)
+        return 2
     try:
         for raw in lines:
             line = raw.strip()
@@ -51,19 +61,21 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
 
 
 def decide_main(command: str, scene: str, library: str | None = None, as_json: bool = False,
-                reasoner: str | None = None) -> int:
+                reasoner: str | None = None, reasoner_config: str | None = None) -> int:
     """Print one decision for ``command`` with the objects of the scene file ``scene``."""
     from core.assistant.decision import decide
     from core.perception.manual import load_scene_file
     from core.perception.types import Observation
-    from core.vlm.reasoner import make_reasoner
+    from core.vlm.reasoner import ReasonerError, make_reasoner
     from skill_library.library import SkillLibrary
 
     try:
         obs = Observation(load_scene_file(scene))
         lib = SkillLibrary.ensure(library)
-        d = decide(command, obs, lib, make_reasoner(reasoner or "embedded"))
-    except (OSError, ValueError, KeyError) as exc:
+        backend = make_reasoner(reasoner or (None if reasoner_config else "embedded"),
+                                config_file=reasoner_config)
+        d = decide(command, obs, lib, backend)
+    except (OSError, ValueError, KeyError, ReasonerError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"clasp decide: {msg}", file=sys.stderr)
         return 2

@@ -15,6 +15,7 @@ from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
 from core.assistant.frames import skill_frames
 from core.assistant.learn import learn_skill
+from core.assistant.plan import CONFIRM_BELOW, act, answer_pending, has_pending
 from core.perception.types import Observation
 from core.vlm.reasoner import Reasoner, make_reasoner
 from skill_library.library import SkillLibrary
@@ -52,17 +53,25 @@ class Assistant:
         Backend name or instance.
     emit : callable(Event) or None
         Receives every event as it happens (the TUI posts them as messages).
+    confirm_below : float
+        Decisions to move with a lower confidence are confirmed first ("Shall I ...?"); 0 never
+        asks (``clasp run --yes``).
     """
 
     def __init__(self, library: SkillLibrary | str | Path | None = None, scene: str = "tabletop",
                  seed: int | None = None, perception: str = "truth",
                  reasoner: str | Reasoner | None = "embedded",
                  emit: Callable[[Event], None] | None = None, cameras: int = 1,
-                 scene_file: str | None = None) -> None:
+                 scene_file: str | None = None, confirm_below: float = CONFIRM_BELOW,
+                 reasoner_config: str | Path | None = None) -> None:
         self.library = library if isinstance(library, SkillLibrary) else \
             SkillLibrary.ensure(library)
-        self.reasoner: Reasoner = make_reasoner(reasoner or "embedded") \
-            if not hasattr(reasoner, "match") else reasoner
+        self.reasoner: Reasoner = reasoner if hasattr(reasoner, "match") else \
+            make_reasoner(reasoner or (None if reasoner_config else "embedded"),
+                          config_file=reasoner_config)
+        self.confirm_below = float(confirm_below)
+        self.pending_confirm: Decision | None = None
+        self.pending_clarify: dict | None = None
         self.scene_name = scene
         self.seed = seed
         self.perception_mode = perception
@@ -149,6 +158,8 @@ class Assistant:
                 return []
             if line.startswith("/"):
                 self._slash(line)
+            elif has_pending(self):
+                answer_pending(self, line, should_stop)
             elif self.pending is not None:
                 self._answer(line, should_stop)
             else:
@@ -161,6 +172,8 @@ class Assistant:
     def decide(self, command: str, observation: Observation | None = None) -> Decision:
         obs = observation if observation is not None else self.observe()
         d = decide(command, obs, self.library, self.reasoner)
+        for warning in getattr(self.reasoner, "drain_warnings", list)():
+            self.emit("info", f"reasoner: {warning}", warning=warning)
         self.last_decision = d
         data = d.to_dict()
         self.emit("decision", d.message, **data)
@@ -169,24 +182,10 @@ class Assistant:
         return d
 
     def command(self, command: str, should_stop: Callable[[], bool] | None = None) -> Decision:
-        """Decide and, for a match or a composition, execute."""
+        """Decide and act: execute a match, a composition or a plan (confirmed first when
+        unsure), ask, or request a demonstration (see :mod:`core.assistant.plan`)."""
         d = self.decide(command)
-        if d.decision == "reply":
-            self.emit("reply", d.message, text=d.message)
-        elif d.decision == "clarify":
-            self.emit("clarify", d.message, question=d.message)
-        elif d.decision == "request_demo":
-            self.pending, self.pending_command = d, command
-            self.emit("demo_request", d.message, missing=d.missing, message=d.message,
-                      command=command)
-        elif d.decision == "compose":
-            self.library.add(d.composed, overwrite=True)
-            self.emit("skill_added", f"added composed skill **{d.composed.name}**",
-                      skill=d.composed.name, schema=d.composed.schema.to_dict(),
-                      parents=d.composed.provenance.get("parents", []))
-            self.execute(d.composed, d.bindings, should_stop)
-        else:
-            self.execute(self.library.load(d.skill), d.bindings, should_stop)
+        act(self, d, command, should_stop)
         return d
 
     def _answer(self, line: str, should_stop) -> None:
@@ -201,7 +200,8 @@ class Assistant:
             self.command(line, should_stop)
             return
         self.pending = self.pending_command = None
-        self.teach_scripted(request.missing or "", command or "")
+        shown = (request.steps[0].command if request.steps else request.command) or command
+        self.teach_scripted(request.missing or "", shown or "")
         self.emit("info", f"retrying: {command}", command=command)
         self.command(command, should_stop)
 

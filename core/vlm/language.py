@@ -43,6 +43,8 @@ __all__ = [
     "Clause",
     "Command",
     "ObjectRef",
+    "lemma",
+    "normalise",
     "parse",
     "relation_words",
 ]
@@ -394,6 +396,11 @@ def _lemma(word: str) -> str:
             if cand in known:
                 return cand
     return word
+
+
+def lemma(word: str) -> str:
+    """The verb form the tables know: 'moved' -> 'move', 'putting' -> 'put'."""
+    return _lemma(word)
 
 
 def _is_verb_at(toks: list[str], i: int) -> bool:

@@ -2,14 +2,22 @@
 
 A backend implements only ``_complete(messages, tools) -> ParsedOutput``. Everything the model
 says passes through :func:`~core.vlm.reasoner.validate_match` (or ``validate_composition``); a
-rejected answer is sent back to the model with the reason, up to ``retries`` times, and then
-refused (a ``reply`` with ``refused=True``), never passed on. Schema writing, verification and demo
-requests use the embedded reasoner's deterministic code (no model is needed for them).
+rejected answer is asked again from the original conversation plus one line naming the reason
+(the model's own rejected text is never fed back), up to ``retries`` times, and then refused (a
+``reply`` with ``refused=True``), never passed on. The semantic gate (:mod:`core.vlm.gate`)
+checks what survives. Schema writing, verification and demo requests use the embedded
+reasoner's deterministic code (no model is needed for them).
+
+Two protocols: ``tools`` (the tool schemas go in the request or the chat template) and ``json``
+(for templates and servers that drop tools: the schemas are written into the system message and
+the model answers with one JSON object ``{"name": ..., "arguments": {...}}``).
 """
 
 from __future__ import annotations
 
 import base64
+import json
+import logging
 import mimetypes
 from pathlib import Path
 
@@ -29,7 +37,12 @@ from core.vlm.reasoner import (
 from core.vlm.schema import SkillSchema
 from core.vlm.toolcall import ParsedOutput
 
-__all__ = ["CONTROL_TOOLS", "ChatReasoner", "image_data_uri"]
+__all__ = ["CONTROL_TOOLS", "ChatReasoner", "image_data_uri", "json_protocol_prompt"]
+
+log = logging.getLogger(__name__)
+
+MAX_REASON = 240
+"""Characters of a rejection reason repeated to the model on a retry."""
 
 SYSTEM = (
     "You control a robot arm that runs learned skills. Answer every user command by calling "
@@ -61,6 +74,15 @@ CONTROL_TOOLS = [
 ]
 
 
+def json_protocol_prompt(tools: list[dict]) -> str:
+    """The system-message block of the JSON protocol: the tool schemas and the answer format."""
+    specs = [{"name": t["function"]["name"], "description": t["function"].get("description", ""),
+              "parameters": t["function"].get("parameters", {})} for t in tools]
+    return ("\n\nTools (JSON schemas):\n" + json.dumps(specs, indent=None)
+            + '\n\nAnswer with exactly one JSON object and nothing else: '
+              '{"name": "<tool name>", "arguments": {<argument>: <value>, ...}}')
+
+
 def image_data_uri(path: str | Path) -> str:
     """``data:<mime>;base64,...`` for an image file."""
     path = Path(path)
@@ -79,33 +101,72 @@ class ChatReasoner:
 
     name = "chat"
 
-    def __init__(self, retries: int = 2, system_prompt: str = SYSTEM) -> None:
+    def __init__(self, retries: int = 2, system_prompt: str = SYSTEM,
+                 protocol: str = "tools") -> None:
+        if protocol not in ("tools", "json"):
+            raise ValueError(f"protocol must be 'tools' or 'json', got {protocol!r}")
         self.retries = int(retries)
         self.system_prompt = system_prompt
+        self.protocol = protocol
+        self.warnings: list[str] = []
+
+    def warn(self, message: str) -> None:
+        """Record a warning about the backend (the session shows it once)."""
+        if message not in self.warnings:
+            self.warnings.append(message)
+            log.warning("%s reasoner: %s", self.name, message)
+
+    def drain_warnings(self) -> list[str]:
+        """The warnings recorded since the last call."""
+        out, self._shown = self.warnings[getattr(self, "_shown", 0):], len(self.warnings)
+        return out
 
     # ---------------------------------------------------------------- backend hook
     def _complete(self, messages: list[dict], tools: list[dict]) -> ParsedOutput:
-        """Send ``messages`` (each ``{role, content, image?}``) with ``tools``; parse the reply."""
+        """Send ``messages`` (each ``{role, content, image?}``) with ``tools``; parse the reply.
+
+        With ``self.protocol == "json"`` the tools are already in the system message
+        (:meth:`_conversation`) and are not to be sent."""
         raise NotImplementedError
 
+    def _tools_dropped(self, parsed: ParsedOutput) -> bool:
+        """Whether an answer shows the tools never reached the model (switch to JSON)."""
+        return False
+
     # ---------------------------------------------------------------- shared loop
+    def _conversation(self, user: str, obs: Observation, tools: list[dict]) -> list[dict]:
+        system = self.system_prompt
+        if self.protocol == "json":
+            system += json_protocol_prompt(tools)
+        return [{"role": "system", "content": system},
+                {"role": "user", "content": f"{_scene_text(obs)}\n\nCommand: {user}",
+                 "image": obs.image_path}]
+
     def _ask(self, user: str, obs: Observation, tools: list[dict], decide) -> tuple[object, str]:
-        """Ask, validate with ``decide(parsed)``, retry with the rejection; (decision, error)."""
-        messages: list[dict] = [
-            {"role": "system", "content": self.system_prompt},
-            {"role": "user", "content": f"{_scene_text(obs)}\n\nCommand: {user}",
-             "image": obs.image_path},
-        ]
+        """Ask, validate with ``decide(parsed)``, re-ask naming the rejection; (decision, error).
+
+        Every attempt starts from the original conversation: a rejected answer is not shown to
+        the model again, only the reason (at most :data:`MAX_REASON` characters)."""
         error = ""
-        for _ in range(self.retries + 1):
+        attempts, switched = 0, False
+        while attempts <= self.retries:
+            messages = self._conversation(user, obs, tools)
+            if error:
+                messages.append({"role": "user", "content": "Your answer was rejected: "
+                                 f"{error[:MAX_REASON]}. Call exactly one of the tools with "
+                                 "valid arguments."})
             parsed = self._complete(messages, tools)
+            if not switched and self.protocol == "tools" and self._tools_dropped(parsed):
+                switched = True
+                self.protocol = "json"
+                self.warn("the model answered without calling a tool: the tools seem not to "
+                          "reach it; switched to the JSON-in-prompt protocol")
+                continue
+            attempts += 1
             try:
                 return decide(parsed), ""
             except (DecisionError, ValueError) as exc:
                 error = str(exc)
-            messages.append({"role": "assistant", "content": parsed.content or "(tool call)"})
-            messages.append({"role": "user", "content": f"Your answer was rejected: {error}. "
-                             "Call exactly one of the tools with valid arguments."})
         return None, error
 
     @staticmethod

@@ -7,22 +7,30 @@ is a :class:`DecisionError`, never a decision the caller could execute.
 Configuration
 -------------
 ``make_reasoner(name, **config)`` builds a backend; ``make_reasoner(config_file="r.yaml")`` reads
-a YAML mapping whose ``reasoner`` key names the backend and whose other keys are its config::
+a YAML mapping whose ``reasoner`` key names the backend and whose other keys are its config
+(``clasp --reasoner-config r.yaml``)::
 
     reasoner: openai                     # embedded | transformers | openai
     base_url: http://127.0.0.1:8000/v1   # openai: an OpenAI-compatible server
     model: qwen3-vl-8b
     api_key_env: OPENAI_API_KEY          # optional: name of the variable holding the key
+    tool_choice: required                # falls back to auto if the server refuses it
     timeout: 60
     retries: 2
 
     reasoner: transformers
-    model_path: /models/Qwen3-VL-2B-Instruct
+    model_path: /models/Qwen3-VL-2B-Instruct   # a model directory or a .gguf file
     max_new_tokens: 256
+
+Settings missing from the file come from the environment: ``CLASP_OPENAI_BASE_URL``,
+``CLASP_OPENAI_MODEL``, ``CLASP_OPENAI_API_KEY`` (openai) and ``CLASP_MODEL_PATH``
+(transformers). A setting missing from both is a :class:`ReasonerError` naming the file key and
+the variable; an unknown key is one too.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol, runtime_checkable
@@ -43,6 +51,7 @@ __all__ = [
     "Reasoner",
     "ReasonerError",
     "make_reasoner",
+    "missing_setting",
     "validate_composition",
     "validate_match",
 ]
@@ -246,6 +255,46 @@ def validate_composition(proposal: CompositionProposal, observation: Observation
 
 
 # ---------------------------------------------------------------------- factory
+ENVIRONMENT = {
+    "openai": {"base_url": "CLASP_OPENAI_BASE_URL", "model": "CLASP_OPENAI_MODEL",
+               "api_key": "CLASP_OPENAI_API_KEY"},
+    "transformers": {"model_path": "CLASP_MODEL_PATH"},
+}
+"""Backend -> setting -> the environment variable it falls back to."""
+REQUIRED = {"openai": ("base_url", "model"), "transformers": ("model_path",)}
+
+
+def missing_setting(backend: str, key: str) -> ReasonerError:
+    """The one-line error for a setting that is neither configured nor in the environment."""
+    var = ENVIRONMENT.get(backend, {}).get(key)
+    where = f"`{key}:` in the --reasoner-config file" + (f" or the variable {var}" if var else "")
+    return ReasonerError(f"the {backend} reasoner needs {key}: set {where}")
+
+
+def _load_config(config_file: str | Path) -> dict:
+    try:
+        data = yaml.safe_load(Path(config_file).read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ReasonerError(f"{config_file}: cannot read the reasoner config ({first})") from exc
+    if not isinstance(data, dict):
+        raise ReasonerError(f"{config_file}: the reasoner config must be a mapping of settings")
+    return data
+
+
+def _backend(name: str):
+    if name == "embedded":
+        from core.vlm.embedded import EmbeddedReasoner
+        return EmbeddedReasoner
+    if name == "transformers":
+        from core.vlm.transformers_backend import TransformersReasoner
+        return TransformersReasoner
+    if name == "openai":
+        from core.vlm.openai_backend import OpenAIReasoner
+        return OpenAIReasoner
+    raise ReasonerError(f"unknown reasoner {name!r}; choose embedded, transformers or openai")
+
+
 def make_reasoner(name: str | None = "embedded", config_file: str | Path | None = None,
                   **config) -> Reasoner:
     """Build a reasoner backend (see the module docstring for the config file format).
@@ -253,29 +302,40 @@ def make_reasoner(name: str | None = "embedded", config_file: str | Path | None 
     Parameters
     ----------
     name : str
-        ``embedded`` (default), ``transformers`` or ``openai``; the file's ``reasoner`` key wins
-        when ``config_file`` is given and ``name`` is None.
+        ``embedded`` (default), ``transformers`` or ``openai``; the file's ``reasoner`` key is
+        used when ``config_file`` is given and ``name`` is None (or ``embedded``).
     config_file : path, optional
         YAML mapping; explicit keyword arguments override its values.
+
+    Raises
+    ------
+    ReasonerError
+        Unreadable file, unknown backend or setting, a required setting missing (the message
+        names the file key and the environment variable).
     """
+    import inspect
+
+    source = "settings"
     if config_file is not None:
-        try:
-            data = yaml.safe_load(Path(config_file).read_text()) or {}
-        except (OSError, yaml.YAMLError) as exc:
-            raise ReasonerError(f"{config_file}: cannot read reasoner config ({exc})") from exc
-        if not isinstance(data, dict):
-            raise ReasonerError(f"{config_file}: the reasoner config must be a mapping")
-        name = name if name not in (None, "embedded") else data.pop("reasoner", "embedded")
-        data.pop("reasoner", None)
+        data = _load_config(config_file)
+        file_name = data.pop("reasoner", None)
+        name = name if name not in (None, "embedded") else (file_name or "embedded")
         config = {**data, **config}
+        source = str(config_file)
     name = name or "embedded"
-    if name == "embedded":
-        from core.vlm.embedded import EmbeddedReasoner
-        return EmbeddedReasoner(**config)
-    if name == "transformers":
-        from core.vlm.transformers_backend import TransformersReasoner
-        return TransformersReasoner(**config)
-    if name == "openai":
-        from core.vlm.openai_backend import OpenAIReasoner
-        return OpenAIReasoner(**config)
-    raise ReasonerError(f"unknown reasoner {name!r}; choose embedded, transformers or openai")
+    cls = _backend(name)
+    for key, var in ENVIRONMENT.get(name, {}).items():
+        if config.get(key) in (None, "") and os.environ.get(var):
+            config[key] = os.environ[var]
+    for key in REQUIRED.get(name, ()):
+        if config.get(key) in (None, ""):
+            raise missing_setting(name, key)
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self"}
+    unknown = sorted(set(config) - accepted)
+    if unknown:
+        raise ReasonerError(f"{source}: unknown setting(s) {', '.join(unknown)} for the {name} "
+                            f"reasoner; known: {', '.join(sorted(accepted))}")
+    try:
+        return cls(**config)
+    except (TypeError, ValueError) as exc:
+        raise ReasonerError(f"{source}: bad {name} reasoner setting ({exc})") from exc
