@@ -92,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
                             reasoner=args.reasoner, reasoner_config=args.reasoner_config,
                             yes=args.yes)
         if args.command == "decide":
+            import os
+
+            os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small products: 1 thread
             from core.assistant.runner import decide_main
 
             return decide_main(args.cmd, scene=args.scene, library=args.library,

@@ -301,7 +301,7 @@ def _decide_one(command: str, observation: Observation, library: SkillLibrary,
     if m.kind == "plan":  # a backend that plans on its own: each step through the tree
         return plan_decision([_decide_one(s.command or command, observation, library, reasoner,
                                           schemas) for s in m.steps])
-    cmd = m.command or command
+    cmd = command
     if m.kind == "reply":
         return Decision("reply", m.text or "", reason=m.reason, command=cmd,
                         confidence=m.score)

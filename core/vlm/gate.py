@@ -99,6 +99,12 @@ def check_roles(clause: Clause, schema: SkillSchema, bindings: dict[str, str],
             what = "an" if o.text[:1] in "aeiou" else "a"
             return Verdict(False, f"I don't see {what} {o.text} here (I can see: {seen})",
                            slot={"type": "mention", "phrase": o.text})
+    held = [r for r, k in kinds.items() if k == "held"]
+    goals = [r for r, k in kinds.items() if k in ("place", "pour", "insert")]
+    if clause.theme is not None and clause.theme.candidates and not held and \
+            not any(c in bindings.values() for c in clause.theme.candidates):
+        return Verdict(False, f"{schema.skill_name} starts with the object already in the "
+                              f"gripper; the {clause.theme.text} is not held", gap=True)
     bound = set(bindings.values())
     explained = {id(clause.source)} if clause.source is not None else set()
     for o in _named(clause):
@@ -113,7 +119,7 @@ def check_roles(clause: Clause, schema: SkillSchema, bindings: dict[str, str],
                      and len(q.candidates) == 1}
             role = next(r for r, lb in bindings.items() if lb == hit[0])
             left = narrow(o.candidates, taken, kinds.get(role), skill_goal(schema))
-            if len(left) > 1 or hit[0] not in left:
+            if len(left) > 1 or not set(hit) & set(left):
                 return Verdict(False, f"'{o.text}' could mean " + " or ".join(left),
                                slot={"type": "mention", "phrase": o.text,
                                      "candidates": list(left)})
@@ -122,15 +128,10 @@ def check_roles(clause: Clause, schema: SkillSchema, bindings: dict[str, str],
         if label not in named:
             return Verdict(False, f"the command does not name the {label.replace('_', ' ')}, "
                                   f"but the decision binds it as the {role}")
-    held = [r for r, k in kinds.items() if k == "held"]
-    goals = [r for r, k in kinds.items() if k in ("place", "pour", "insert")]
-    if clause.theme is not None and clause.theme.candidates:
-        if held and bindings.get(held[0]) not in clause.theme.candidates:
-            return Verdict(False, f"the command moves the {clause.theme.text}, but the decision "
-                                  f"grasps the {str(bindings.get(held[0])).replace('_', ' ')}")
-        if not held:
-            return Verdict(False, f"{schema.skill_name} starts with the object already in the "
-                                  f"gripper; the {clause.theme.text} is not held", gap=True)
+    if clause.theme is not None and clause.theme.candidates and held and \
+            bindings.get(held[0]) not in clause.theme.candidates:
+        return Verdict(False, f"the command moves the {clause.theme.text}, but the decision "
+                              f"grasps the {str(bindings.get(held[0])).replace('_', ' ')}")
     if clause.goal is not None and clause.goal.candidates and goals and \
             bindings.get(goals[-1]) not in clause.goal.candidates:
         return Verdict(False, f"the command's target is the {clause.goal.text}, but the decision "

@@ -112,7 +112,14 @@ class MiniLM:
         return x
 
     def encode(self, texts: list[str], batch: int = 32) -> np.ndarray:
-        """Unit-norm sentence embeddings, shape (len(texts), dim), float32."""
+        """Unit-norm sentence embeddings, shape (len(texts), dim), float32.
+
+        BLAS runs on one thread meanwhile: these products are small, and idle BLAS threads
+        spinning on a busy 2-core machine made one command take 17 s instead of 2 s."""
+        with _one_blas_thread():
+            return self._encode(texts, batch)
+
+    def _encode(self, texts: list[str], batch: int) -> np.ndarray:
         out = np.zeros((len(texts), self.dim), np.float32)
         encs = self.tokenizer.encode_batch(list(texts))
         order = np.argsort([len(e.ids) for e in encs], kind="stable")  # similar lengths batched
@@ -129,6 +136,23 @@ class MiniLM:
             pooled /= np.maximum(np.linalg.norm(pooled, axis=1, keepdims=True), 1e-12)
             out[idx] = pooled
         return out
+
+
+_CONTROLLER = None
+
+
+def _one_blas_thread():
+    """A context limiting BLAS to one thread (threadpoolctl when installed, else a no-op)."""
+    global _CONTROLLER
+    import contextlib
+
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return contextlib.nullcontext()
+    if _CONTROLLER is None:
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api="blas")
 
 
 _MODEL: MiniLM | None = None

@@ -1,0 +1,130 @@
+"""The sentence-level reader: moods, clauses and their order, roles, relations, negation, typos."""
+
+import pytest
+
+from core.vlm.language import normalise, parse
+
+TABLE = ["apple", "plate", "potted_meat_can", "cracker_box", "master_chef_can"]
+RING = ["bearing_ring", "ring_box", "measurement_station"]
+
+
+def _one(cmd, labels=TABLE):
+    r = parse(cmd, labels)
+    assert r.mood == "command" and len(r.clauses) == 1, (r.mood, [c.text() for c in r.clauses])
+    return r.clauses[0]
+
+
+def _roles(c):
+    return (c.action, c.theme.candidates if c.theme else None,
+            c.goal.candidates if c.goal else None, c.relation)
+
+
+@pytest.mark.parametrize(("cmd", "mood"), [
+    ("put the apple on the plate", "command"),
+    ("could you put the apple on the plate?", "command"),       # a polite request
+    ("would you mind putting the apple on the plate", "command"),
+    ("can you tell me what you see?", "question"),
+    ("can I put the apple on the plate?", "question"),
+    ("is the apple on the plate?", "question"),
+    ("what do you see", "question"),
+    ("what would happen if you put the apple on the plate?", "hypothetical"),
+    ("suppose you poured the can into the box", "hypothetical"),
+    ("if the plate is free, put the apple on it", "hypothetical"),
+    ("if possible, put the apple on the plate", "command"),     # politeness, not a condition
+    ("the apple is on the plate", "statement"),
+    ("don't forget to put the apple on the plate", "command"),
+])
+def test_mood(cmd, mood):
+    assert parse(cmd, TABLE).mood == mood
+
+
+@pytest.mark.parametrize(("cmd", "roles"), [
+    ("put the apple on the plate", ("place", ["apple"], ["plate"], "on")),
+    ("fill the cracker box with the spam", ("pour", ["potted_meat_can"], ["cracker_box"], "in")),
+    ("pour the contents of the spam can into the box",
+     ("pour", ["potted_meat_can"], ["cracker_box"], "in")),
+    ("transfer the contents of the spam tin into the big can",  # "contents": a pour
+     ("pour", ["potted_meat_can"], ["master_chef_can"], "in")),
+    ("arrange the apple on the plate", ("place", ["apple"], ["plate"], "on")),
+    ("slide the apple onto the plate", ("place", ["apple"], ["plate"], "on")),
+    ("hide the apple under the plate", ("place", ["apple"], ["plate"], "under")),
+    ("put the apple next to the plate", ("place", ["apple"], ["plate"], "next_to")),
+    ("set the apple to the left of the plate", ("place", ["apple"], ["plate"], "left_of")),
+    ("put the apple in front of the cracker box",
+     ("place", ["apple"], ["cracker_box"], "in_front_of")),
+    ("move the apple to the left", ("move left", ["apple"], None, None)),
+    ("swap the apple and the plate", ("swap", ["apple"], None, None)),
+])
+def test_roles_and_relations(cmd, roles):
+    assert _roles(_one(cmd)) == roles
+
+
+def test_the_shaft_of_the_station_is_an_insertion_target():
+    c = _one("put the bearing ring onto the shaft of the station", RING)
+    assert _roles(c) == ("insert", ["bearing_ring"], ["measurement_station"], "on")
+    assert c.goal.part == "shaft"
+    # the station itself (its flat base) is a place target
+    assert _roles(_one("place the ring on the measurement station", RING))[0] == "place"
+
+
+def test_compound_commands_in_execution_order():
+    r = parse("put the apple on the plate and then push it gently", TABLE)
+    assert [(c.action, c.theme.candidates) for c in r.clauses] == [
+        ("place", ["apple"]), ("push", ["apple"])]          # "it" is the apple
+    assert r.clauses[1].text() == "push the apple gently"
+    r = parse("before pouring the meat can into the box, put the apple on the plate", TABLE)
+    assert [c.action for c in r.clauses] == ["place", "pour"]
+    r = parse("pour the can into the box after putting the apple on the plate", TABLE)
+    assert [c.action for c in r.clauses] == ["place", "pour"]
+    r = parse("first pour the meat can into the cracker box, then put it on the plate", TABLE)
+    assert [(c.action, c.theme.candidates, c.goal.candidates) for c in r.clauses] == [
+        ("pour", ["potted_meat_can"], ["cracker_box"]),
+        ("place", ["potted_meat_can"], ["plate"])]
+
+
+def test_grasp_then_goal_is_one_action():
+    r = parse("pick up the spam and pour it into the box", TABLE)
+    assert [_roles(c) for c in r.clauses] == [("pour", ["potted_meat_can"], ["cracker_box"],
+                                               "in")]
+    r = parse("grab the apple and drop it onto the plate", TABLE)
+    assert [_roles(c) for c in r.clauses] == [("place", ["apple"], ["plate"], "on")]
+
+
+def test_coordinated_and_elliptical_objects_become_steps():
+    r = parse("put the apple and the meat can on the plate", TABLE)
+    assert [_roles(c) for c in r.clauses] == [("place", ["apple"], ["plate"], "on"),
+                                              ("place", ["potted_meat_can"], ["plate"], "on")]
+    r = parse("put the apple on the plate and the meat can in the cracker box", TABLE)
+    assert [_roles(c) for c in r.clauses] == [
+        ("place", ["apple"], ["plate"], "on"),
+        ("place", ["potted_meat_can"], ["cracker_box"], "in")]
+    # "and" between two objects of one verb that acts on both stays one clause
+    assert len(parse("swap the apple and the plate", TABLE).clauses) == 1
+
+
+def test_negation_of_a_clause_and_of_an_object():
+    r = parse("don't put the apple on the plate", TABLE)
+    assert r.clauses == [] and len(r.negated) == 1
+    r = parse("don't pour the meat can, put it on the plate", TABLE)
+    assert [_roles(c) for c in r.clauses] == [("place", ["potted_meat_can"], ["plate"], "on")]
+    c = _one("put the apple on the plate, not in the cracker box")
+    assert _roles(c) == ("place", ["apple"], ["plate"], "on")
+    assert [o.text for o in c.objects if o.negated] == ["cracker box"]
+    c = _one("put the meat can on the plate instead of the cracker box")
+    assert _roles(c)[2] == ["plate"]
+
+
+def test_typos_are_corrected_only_when_unambiguous():
+    toks, fixes = normalise("plcae the appel on the craker box", TABLE)
+    assert toks == ["place", "the", "apple", "on", "the", "cracker", "box"]
+    assert fixes == [("plcae", "place"), ("appel", "apple"), ("craker", "cracker")]
+    # real words are never "corrected", and a 4-letter word is not changed by substitution
+    assert normalise("bake a cake", TABLE)[0] == ["bake", "a", "cake"]
+    assert normalise("put the banana on the plate", TABLE)[1] == []
+
+
+def test_ambiguous_and_unknown_objects_are_kept_as_phrases():
+    c = _one("pour the can into the cracker box")
+    assert c.theme.candidates == ["potted_meat_can", "master_chef_can"]
+    c = _one("put the banana on the plate")
+    assert (c.theme.text, c.theme.known, c.theme.candidates) == ("banana", False, [])
