@@ -1,4 +1,4 @@
-"""The numpy MiniLM encoder against sentence-transformers, and the embedded reasoner without torch."""
+"""The numpy MiniLM encoder against sentence-transformers; the embedded path without torch."""
 
 import subprocess
 import sys

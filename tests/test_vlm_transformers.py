@@ -30,14 +30,15 @@ def _chain(objects=("apple", "plate")):
             f'"{objects[0]}",', '"target":', f'"{objects[1]}"}}}}', "</tool_call>"]
 
 
-def _build(tmp_path, chain=None, name="m"):
-    words = SPECIAL + _chain() + _chain(("banana", "plate"))[5:6] + ["put", "the", "apple"]
+def _build(tmp_path, chain=None, name="m", template=TEMPLATE):
+    words = SPECIAL + _chain() + _chain(("banana", "plate"))[5:6] + ["put", "the", "apple"] \
+        + list(chain or [])
     vocab = {w: i for i, w in enumerate(dict.fromkeys(words))}
     tok = Tokenizer(models.WordLevel(vocab=vocab, unk_token="[UNK]"))
     tok.pre_tokenizer = pre_tokenizers.WhitespaceSplit()
     fast = PreTrainedTokenizerFast(tokenizer_object=tok, unk_token="[UNK]", pad_token="<|pad|>",
                                    eos_token="<|end|>", additional_special_tokens=SPECIAL[2:5])
-    fast.chat_template = TEMPLATE
+    fast.chat_template = template
     V = len(vocab)
     H = 4 * ((V + 3) // 4)
     cfg = Qwen2Config(vocab_size=V, hidden_size=H, intermediate_size=16, num_hidden_layers=1,

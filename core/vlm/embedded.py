@@ -17,7 +17,7 @@ import numpy as np
 
 from core.perception.types import Observation
 from core.vlm import writer
-from core.vlm.gate import check_match
+from core.vlm.gate import check_match, nearest_action
 from core.vlm.language import (
     DETERMINERS,
     FUNCTION,
@@ -62,6 +62,10 @@ VERB_CONFIDENCE = 0.9
 a verb-less command's confidence is its cosine to the nearest action prototype (0.42-0.85)."""
 TYPO_PENALTY = 0.1
 """Confidence lost when a word had to be read as a typo of another."""
+UNKNOWN_VERB_CONFIDENCE = 0.55
+"""Confidence ceiling of a decision guessed from the embeddings for a verb no table knows
+("plonk the apple on the plate"): below the session's confirmation threshold (0.6), so the app
+asks "Shall I ...?" before moving."""
 
 _PREP = {"place": "on", "pour": "into", "insert": "onto", "grasp": "on"}
 _VERB = {"place": "put", "pour": "pour", "insert": "insert", "grasp": "put"}
@@ -211,8 +215,7 @@ class EmbeddedReasoner:
                 return MatchResult("clarify", question=f"What should I do with {names}?",
                                    score=0.5, reason="objects named without an action",
                                    slot={"type": "action", "object": names})
-            ranked = sorted((k for k in scores if k != "chat"), key=scores.get, reverse=True)
-            action = next((a for a in ranked if _affords(a, c)), ranked[0])
+            action = nearest_action(scores, c)
             conf = scores[action]
             how = f"embedding prototypes ({action} {conf:.2f})"
             if not objs and chat >= conf:
@@ -222,6 +225,13 @@ class EmbeddedReasoner:
                 return MatchResult("no_match", missing=missing, score=1.0 - conf,
                                    reason=f"the command resembles no known action "
                                           f"(best {action} at {conf:.2f})")
+            if action == "observe":
+                return MatchResult("no_match", missing=c.leading or "that", score=conf,
+                                   reason=f"the command is nearest to looking at or describing "
+                                          f"objects, not moving them ({how})")
+            if c.leading is not None:  # a word no table knows: a guess, confirmed first
+                conf = min(conf, UNKNOWN_VERB_CONFIDENCE)
+                how += f"; {c.leading!r} is no verb I know"
         else:
             action, how = c.action, f"verb {c.verb!r}"
             conf = VERB_CONFIDENCE - (TYPO_PENALTY if reading.corrections else 0.0)
@@ -398,8 +408,7 @@ class EmbeddedReasoner:
         action = c.action
         if action is None:
             scores = action_scores(reading.masked(c))
-            ranked = sorted((k for k in scores if k != "chat"), key=scores.get, reverse=True)
-            action = next((a for a in ranked if _affords(a, c)), ranked[0])
+            action = nearest_action(scores, c)
             if scores[action] < self.t_action:
                 return None
         if action not in ("place", "pour", "insert") or c.theme is None or c.goal is None:
@@ -461,16 +470,6 @@ class EmbeddedReasoner:
 
 
 # ---------------------------------------------------------------------- helpers
-def _affords(action: str, c: Clause) -> bool:
-    """Whether the clause's target can take ``action``: an insertion needs a shaft, a pour an
-    open container. Used only to choose between embedding prototypes, so "pop the apple onto the
-    plate" is a place, not an insert."""
-    if c.goal is None or not c.goal.candidates or action not in ("insert", "pour"):
-        return True
-    kind = "insert" if action == "insert" else "pour"
-    return any(fits_kind(t, kind, action) for t in c.goal.candidates)
-
-
 def _imperative(c: Clause) -> str:
     """The clause as a plain imperative: 'put the apple on the plate'."""
     if c.verb is None or c.theme is None:

@@ -32,6 +32,7 @@ from core.vlm.semantics import (
     T_CHAT,
     action_scores,
     affordance_problems,
+    fits_kind,
     narrow,
     role_kinds,
     skill_goal,
@@ -41,7 +42,7 @@ from core.vlm.semantics import (
 )
 
 __all__ = ["Verdict", "check_composition", "check_match", "check_roles", "command_action",
-           "mood_problem"]
+           "mood_problem", "nearest_action"]
 
 
 @dataclass
@@ -78,11 +79,26 @@ def command_action(reading: Command, clause: Clause) -> tuple[str | None, float,
         return clause.action, 1.0, f"verb {clause.verb!r}"
     scores = action_scores(reading.masked(clause))
     chat = scores.pop("chat")
-    best = max(scores, key=scores.get)
+    best = nearest_action(scores, clause)
     if scores[best] < T_ACTION or chat >= max(T_CHAT, scores[best]) or \
             (not clause.objects and chat + CHAT_MARGIN >= scores[best]):
         return None, scores[best], f"no action prototype fits ({best} {scores[best]:.2f})"
     return best, scores[best], f"nearest action prototype {best} ({scores[best]:.2f})"
+
+
+def nearest_action(scores: dict[str, float], clause: Clause) -> str:
+    """The action with the highest prototype score among those the clause's target affords
+    (an insertion needs a shaft, a pour a container): "pop the apple onto the plate" is a
+    place even when the insert prototypes score higher."""
+    ranked = sorted((k for k in scores if k != "chat"), key=scores.get, reverse=True)
+    return next((a for a in ranked if _affords(a, clause)), ranked[0])
+
+
+def _affords(action: str, clause: Clause) -> bool:
+    goal = clause.goal
+    if goal is None or not goal.candidates or action not in ("insert", "pour"):
+        return True
+    return any(fits_kind(t, action, action) for t in goal.candidates)
 
 
 def _named(clause: Clause) -> list[ObjectRef]:

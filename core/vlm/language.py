@@ -60,6 +60,7 @@ VERB_CLASS: dict[str, str] = {
     **{v: "pour" for v, ph in PHASE_VERBS.items() if ph == "pour"},
     **{v: "insert" for v, ph in PHASE_VERBS.items() if ph == "insert"},
     **dict.fromkeys(("attach", "assemble"), "insert"),
+    **dict.fromkeys(("want", "need", "require"), "transfer"),
 }
 """Verb lemma -> class for the verbs the seed phases cover."""
 
@@ -135,6 +136,16 @@ NOT_NEGATION = (("do", "not", "forget", "to"), ("never", "forget", "to"),
                 ("do", "not", "hesitate", "to"), ("not", "only"), ("why", "not"),
                 ("do", "not", "forget"), ("no", "problem"), ("not", "too"))
 NEGATORS = {"not", "never", "no", "nothing", "neither", "nor"}
+DESIRE_VERBS = {"want", "need", "require"}
+"""Verbs of wanting: "I want the apple on the plate" asks for a placement; "I need you to pour
+the can" asks for the pour."""
+SUBJECTS = {"i", "we", "he", "she", "they", "someone", "somebody", "everyone", "there",
+            "you"}
+DESIRE = {"want", "wants", "need", "needs", "would", "should", "must", "can", "could", "will",
+          "have", "got", "wish", "shall", "may", "might", "better", "ought", "do", "please",
+          "kindly", "just", "also", "now", "then", "really", "am", "are"}
+"""After a subject, the words that make the sentence a request ("I want ...", "we need ...",
+"you should ...", "I am going to need ..."); any other verb makes it a statement."""
 FUNCTION = {"the", "a", "an", "and", "or", "but", "then", "please", "kindly", "now", "so", "up",
             "down", "back", "out", "off", "over", "away", "it", "them", "you", "i", "me", "we",
             "us", "my", "your", "its", "to", "of", "for", "with", "from", "in", "on", "into",
@@ -624,6 +635,8 @@ def _mood(toks: list[str]) -> str:
     if toks and toks[-1] == "?" and not any(_lemma(w) in VERB_CLASS or _lemma(w) in
                                             OTHER_ACTIONS for w in t):
         return "question"
+    if first in SUBJECTS and nxt not in DESIRE and not (first == "you" and nxt in VERB_CLASS):
+        return "statement"  # "I love the apple on the plate", "someone left it there"
     return "command"
 
 
@@ -706,6 +719,12 @@ def _clause(toks: list[str], objs: list[ObjectRef]) -> Clause:
     if v_at is None and body and body[0] not in FUNCTION and body[0] not in DETERMINERS and \
             body[0].isalpha() and 0 not in inside and body[0] not in WH | AUX_Q | MODALS:
         c.leading = body[0]
+    if v_at is not None and _lemma(toks[v_at]) in DESIRE_VERBS:
+        # "I need you to pour ...": the wanted action is the verb
+        later = next((i for i in range(v_at + 1, len(toks)) if i not in inside
+                      and _is_verb_at(toks, i) and _lemma(toks[i]) not in DESIRE_VERBS), None)
+        if later is not None:
+            v_at = later
     if v_at is not None:
         c.verb = _lemma(toks[v_at])
         if c.verb in VERB_CLASS:

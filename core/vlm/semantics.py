@@ -86,13 +86,20 @@ PROTOTYPES: dict[str, tuple[str, ...]] = {
     "rotate": ("rotate the object", "turn the object upside down", "flip the object over"),
     "hand over": ("hand me the object", "give the object to me"),
     "squeeze": ("squeeze the object",), "fold": ("fold the towel",),
+    "observe": ("look at the object", "take a picture of the object on the object",
+                "count the objects on the object", "think about the object",
+                "describe the object on the object", "admire the object", "smell the object",
+                "watch the object on the object", "paint a picture of the object",
+                "sing a song about the object", "eat the object"),
     "chat": ("hello", "hi there, how are you doing?", "thank you very much", "good job, well done",
              "what can you do?", "which skills do you know?", "who are you?", "goodbye",
              "what do you see on the table?", "help", "nice to meet you", "tell me a joke",
              "my name is Sam", "the weather is nice today", "I am tired", "I like that",
              "that is interesting", "never mind"),
 }
-"""Action name -> prototype sentences (objects written as 'the object')."""
+"""Action name -> prototype sentences (objects written as 'the object'). ``observe`` collects
+what involves the objects without moving them (looking, counting, describing): a verb-less
+command nearest to it is no manipulation at all, whatever its prepositions say."""
 
 _CACHE: dict[str, np.ndarray] = {}
 
