@@ -88,10 +88,10 @@ def run_plan(a: Assistant, d: Decision, should_stop: Stop = None) -> bool:
         if should_stop is not None and should_stop():
             a.emit("info", f"plan cancelled before step {k + 1} of {n}", plan_step=k + 1)
             return False
-        if k > 0:  # the scene changed: perceive it and decide the step again
-            step = a.decide(step.command or "", a.observe())
         a.emit("info", f"plan step {k + 1} of {n}: {step.command}", plan_step=k + 1,
                plan_steps=n, command=step.command)
+        if k > 0:  # the scene changed: perceive it and decide the step again
+            step = a.decide(step.command or "", a.observe())
         if step.decision in ("match", "compose"):
             outcome = run_decision(a, step, should_stop)
             if not outcome.get("success"):
