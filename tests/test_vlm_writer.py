@@ -62,3 +62,34 @@ def test_consistent_schema_needs_no_fix_and_write_uses_the_hint():
     assert "potted_meat_can (0.050 x 0.097 x 0.082 m)" in s.example_usage
     again, fixes = verify_schema(s, motion, OBS)
     assert fixes == [] and again == s
+
+
+def test_a_release_beside_the_target_is_a_next_to_skill():
+    from test_vlm_motion import TABLE, _obj, _record, _up
+
+    from core.vlm.cases import load_cases
+    from core.vlm.embedded import EmbeddedReasoner
+    from core.vlm.motion import summarize
+
+    a, beside = np.array([0.50, -0.20, 0.0375]), np.array([0.55, 0.32, 0.0375])  # plate y 0.15
+    end = [dict(o) for o in TABLE]
+    end[0] = _obj("apple", beside[:2])
+    rec = _record([(0, (0.4, 0, 0.3), 0, 0.08), (1.5, a + _up(0.1), 0, 0.08), (2.5, a, 0, 0.08),
+                   (3.0, a, 0, 0.0), (4.0, a + _up(0.15), 0, 0.0),
+                   (5.5, beside + _up(0.1), 0, 0.0), (6.3, beside, 0, 0.0),
+                   (6.6, beside, 0, 0.08), (7.5, beside + _up(0.15), 0, 0.08)], TABLE, end)
+    m = summarize([rec, rec])
+    assert (m.action, m.relation, m.labels) == ("pick_and_place", "next_to", ["apple", "plate"])
+    obs = load_cases()[0]["tabletop"]
+    schema = write_schema(m, obs, name_hint="place_beside")
+    assert schema.relations == ["next_to"] and "next to the plate" in schema.explanation
+    # the relation decides: the taught skill does "next to", the seed one still does "on"
+    from core.vlm.cases import seed_schemas
+
+    skills = [*seed_schemas(), schema]
+    r = EmbeddedReasoner()
+    d = r.match("put the apple next to the plate", obs, skills)
+    assert (d.kind, d.skill, d.bindings) == ("match", "place_beside",
+                                             {"object": "apple", "target": "plate"})
+    assert r.match("put the apple on the plate", obs, skills).skill == "pick_and_place"
+    assert r.match("put the apple behind the plate", obs, skills).missing == "place behind"

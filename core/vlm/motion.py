@@ -102,6 +102,9 @@ class MotionSummary:
     held : str or None
         The object already in the hand when the demonstrations start (the gripper starts closed
         on it); it is not a frame, and holding it is the skill's precondition.
+    relation : str or None
+        ``next_to`` when a place released the object beside its target (the TCP above no object
+        and the object resting on none), in most demonstrations; None for on/in.
     """
 
     action: str
@@ -113,6 +116,7 @@ class MotionSummary:
     n_demos: int = 0
     sizes: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     held: str | None = None
+    relation: str | None = None
 
     @property
     def labels(self) -> list[str]:
@@ -128,6 +132,7 @@ class MotionSummary:
             "placed_on": dict(self.placed_on),
             "n_demos": self.n_demos,
             "held": self.held,
+            "relation": self.relation,
         }
 
 
@@ -143,6 +148,7 @@ class _Demo:
     tilt: float
     placed_on: dict[str, str]
     held: bool = False
+    beside: bool = False
 
 
 def summarize(recordings: list[Recording]) -> MotionSummary:
@@ -178,10 +184,14 @@ def summarize(recordings: list[Recording]) -> MotionSummary:
     sizes = {o["label"]: tuple(o["size"]) for o in recordings[0].objects}
     if held is not None and target is None:
         frames = []
+    relation = None
+    if action == "pick_and_place" and sum(d.beside for d in agree) * 2 > len(agree):
+        relation = "next_to"
+        evidence.append(f"the object was released beside {target}, not on it: next to")
     return MotionSummary(action=action, frames=frames, events=demos[0].events, evidence=evidence,
                          max_tilt=float(np.median([d.tilt for d in demos])),
                          placed_on=demos[0].placed_on, n_demos=len(demos), sizes=sizes,
-                         held=held)
+                         held=held, relation=relation)
 
 
 # ---------------------------------------------------------------------- one demonstration
@@ -274,8 +284,10 @@ def _analyse(rec: Recording) -> _Demo:
         evidence.append(f"{grasped} ended on {placed_on[grasped]}, not {target}: using the end "
                         "scene")
         target = placed_on[grasped]
+    beside = action == "pick_and_place" and i_r is not None and grasped not in placed_on and \
+        _above(rec.position[i_r], others) is None
     events.sort(key=lambda e: e.phase)
-    return _Demo(action, grasped, target, events, evidence, max_tilt, placed_on, held)
+    return _Demo(action, grasped, target, events, evidence, max_tilt, placed_on, held, beside)
 
 
 def _closed_mask(g: np.ndarray) -> np.ndarray:

@@ -200,6 +200,7 @@ def affordance_problems(schema: SkillSchema, bindings: dict[str, str]) -> list[s
     """
     kinds = role_kinds(schema)
     goal = skill_goal(schema)
+    on_top = bool(skill_relations(schema) & {"on", "in", "over"})
     out = []
     for role, label in bindings.items():
         kind = kinds.get(role, "other")
@@ -219,8 +220,8 @@ def affordance_problems(schema: SkillSchema, bindings: dict[str, str]) -> list[s
             out.append(f"{what} is not a container: nothing can be poured into it")
         elif kind == "insert" and not has_affordance(label, "shaft"):
             out.append(f"{what} has no shaft to insert onto")
-        elif kind == "place" and not (has_affordance(label, "flat_top")
-                                      or has_affordance(label, "container")):
+        elif kind == "place" and on_top and not (has_affordance(label, "flat_top")
+                                                 or has_affordance(label, "container")):
             out.append(f"{what} has no top to put anything on")
     return out
 

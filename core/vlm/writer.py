@@ -162,8 +162,27 @@ def write_schema(motion: MotionSummary, observation: Observation,
     if name_hint:
         words = {w for w in re.findall(r"[a-z]+", name_hint.lower()) if w not in _STOP}
         schema.verbs = sorted({*schema.verbs, *words})
+    if action == "pick_and_place" and motion.relation == "next_to":
+        schema = _beside(schema, *labels)
     fixed, _ = verify_schema(schema, motion, observation)
     return fixed
+
+
+def _beside(schema: SkillSchema, obj: str, target: str) -> SkillSchema:
+    """A pick-and-place schema rewritten for a release next to the target, not on it."""
+    o, t = obj.replace("_", " "), target.replace("_", " ")
+    d = schema.to_dict()
+    d["explanation"] = f"Pick up the {o} and place it on the table next to the {t}."
+    d["postconditions"] = [f"the {o} rests on the table next to the {t}",
+                           "the gripper is open and empty"]
+    d["preconditions"] = [f"the {o} is graspable and reachable",
+                          f"there is free space beside the {t}"]
+    for p in d["primitive_skills"]:
+        if p["name"] == "place":
+            p["description"] = f"lower the {o} beside the {t} and open the gripper"
+    d["parameters"][schema.object_order[1]]["description"] = "what to place it next to"
+    d["relations"] = ["next_to"]
+    return SkillSchema.from_dict(d)
 
 
 def verify_schema(schema: SkillSchema, motion: MotionSummary,
@@ -194,7 +213,12 @@ def verify_schema(schema: SkillSchema, motion: MotionSummary,
             name = name.replace(old, motion.action)
         s = schema_for_action(motion.action, demo_labels[:2], name,
                               {lb: _size(motion, observation, lb) for lb in demo_labels[:2]})
+        if motion.action == "pick_and_place" and motion.relation == "next_to":
+            s = _beside(s, *demo_labels[:2])
         fixes.append(f"relabelled {old} as {motion.action}: the motion shows {why}")
+    if s.relations and motion.action == "pick_and_place" and motion.relation is None:
+        s = SkillSchema.from_dict({**s.to_dict(), "relations": []})
+        fixes.append("dropped the relations: the motion released the object on its target")
     for role, par in s.parameters.items():
         if par.object not in scene:
             k = s.object_order.index(role)
