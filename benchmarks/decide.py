@@ -74,12 +74,15 @@ def run(cases_file: Path, library: SkillLibrary, reasoner, tuned_only: bool = Fa
     spec = yaml.safe_load(cases_file.read_text())
     scenes = {name: Observation(objects_from_dicts(objs)) for name, objs in spec["scenes"].items()}
     cases = list(spec.get("cases", [])) + ([] if tuned_only else list(spec.get("heldout", [])))
+    decide("put the apple on the plate", scenes[cases[0]["scene"]], library, reasoner)  # warm
     tally: dict[str, list[int]] = {}
     failures, times, misnamed = [], [], []
+    slow = (0.0, "")
     for case in cases:
         t0 = time.perf_counter()
         d = decide(case["command"], scenes[case["scene"]], library, reasoner)
         times.append(time.perf_counter() - t0)
+        slow = max(slow, (times[-1], case["command"]))
         ok, why = check(case, d)
         g = _group(case)
         tally.setdefault(g, [0, 0])
@@ -102,7 +105,7 @@ def run(cases_file: Path, library: SkillLibrary, reasoner, tuned_only: bool = Fa
     return {"accuracy": round(right / max(total, 1), 4), "cases": total, **out,
             "decision_ms": {"median": round(float(np.median(ms)), 1),
                             "p95": round(float(np.percentile(ms, 95)), 1),
-                            "max": round(float(ms.max()), 1)},
+                            "max": round(float(ms.max()), 1), "slowest": slow[1]},
             "failures": failures, "missing_named_differently": misnamed}
 
 

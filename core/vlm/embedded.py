@@ -148,8 +148,9 @@ class EmbeddedReasoner:
         """Decide: match (skill + bindings), no_match (gap), clarify, reply, or plan."""
         reading = parse(command, observation.labels())
         result = validate_match(self._decide(reading, observation, skills), observation, skills)
-        if self.gate:
-            result = check_match(command, observation, skills, result)
+        if self.gate:  # a plan collapsed to one step is checked against that step's words
+            one = result.command if result.kind != "plan" and result.command else command
+            result = check_match(one, observation, skills, result)
         return result
 
     def _decide(self, reading: Command, obs: Observation,
@@ -168,6 +169,8 @@ class EmbeddedReasoner:
                                    reason="hypothetical or conditional command: not executed")
             return self._reply(reading, obs, skills)
         if reading.mood == "statement":
+            if not reading.objects:
+                return self._reply(reading, obs, skills)
             return MatchResult("reply", text="Noted. Tell me what to do with the objects.",
                                score=0.6, reason="a statement, not a request")
         if not reading.clauses:
@@ -242,7 +245,6 @@ class EmbeddedReasoner:
                 return self._bind(owner[0], c, obs, 0.8, f"the skill's verb {c.verb or action!r}")
             return MatchResult("no_match", missing=action, score=conf,
                                reason=f"no skill can {action} ({how})")
-        sims = skill_similarity(masked, skills)
         eligible = [s for s in skills if "grasp" in s.phases()
                     and (skill_goal(s) == action or action == "grasp")]
         if not eligible:
@@ -257,6 +259,7 @@ class EmbeddedReasoner:
                                           f"{rel} another ({how})")
             eligible = fit
         order = {"grasp": 0, "place": 1}
+        sims = skill_similarity(masked, eligible) if len(eligible) > 1 else {}
         eligible.sort(key=lambda s: (order.get(skill_goal(s), 2) if action == "grasp" else 0,
                                      len(set(s.phases()) - {"grasp", action}),
                                      -sims.get(s.skill_name, 0.0)))

@@ -244,8 +244,10 @@ def check_match(command: str, observation: Observation, skills: list[SkillSchema
             return MatchResult("no_match", missing=skill_goal(schema), score=result.score,
                                reason=f"gate: {v.reason}")
         return _clarify(result.score, v.reason, v.slot, what)
-    sim = skill_similarity(reading.masked(clause), [schema]).get(schema.skill_name, 0.0)
-    fit = min(v.fit, 0.5 + 0.5 * max(sim, 0.0)) if clause.action is None else v.fit
+    fit = v.fit
+    if clause.action is None:  # a guessed action: how close is the skill's own description
+        sim = skill_similarity(reading.masked(clause), [schema]).get(schema.skill_name, 0.0)
+        fit = min(v.fit, 0.5 + 0.5 * max(sim, 0.0))
     return MatchResult("match", skill=result.skill, bindings=dict(result.bindings),
                        score=float(min(result.score, fit)), reason=result.reason,
                        command=result.command, slot=result.slot)

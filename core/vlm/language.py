@@ -192,6 +192,7 @@ class ObjectRef:
     negated: bool = False
     generic: bool = False
     pronoun: bool = False
+    plural: bool = False
 
     @property
     def label(self) -> str | None:
@@ -375,6 +376,18 @@ def _correct(word: str, labels_vocab: frozenset[str]) -> str | None:
     return best[0] if len(best) == 1 and best_d <= limit else None
 
 
+@lru_cache(maxsize=1)
+def _joined() -> dict[str, list[str]]:
+    """Multi-word object names written as one word ("crackerbox") -> their words."""
+    out = {}
+    for phrases in SYNONYMS.values():
+        for p in phrases:
+            words = _normalise(p)
+            if len(words) > 1:
+                out["".join(words)] = words
+    return out
+
+
 def normalise(text: str, labels: list[str] | None = None) -> tuple[list[str],
                                                                    list[tuple[str, str]]]:
     """Lower-case tokens with contractions expanded and typos corrected; (tokens, corrections)."""
@@ -382,8 +395,12 @@ def normalise(text: str, labels: list[str] | None = None) -> tuple[list[str],
     lab = frozenset(w for lb in (labels or []) for w in _normalise(lb) if w.isalpha())
     known = _content_vocab() | lab | FUNCTION
     english = _english()
+    joined = _joined()
     out, fixes = [], []
     for t in toks:
+        if t in joined and t not in known:
+            out.extend(joined[t])
+            continue
         if t in known or t in english or not t.isalpha():
             out.append(t)
             continue
@@ -450,14 +467,20 @@ def _objects(toks: list[str], labels: list[str]) -> list[ObjectRef]:
     i = 0
     while i < len(toks):
         hit = None
+        plural = False
         for phrase, bases, specific in table:
             n = len(phrase)
-            if tuple(toks[i:i + n]) == phrase:
+            window = tuple(toks[i:i + n])
+            if window == phrase:
                 if phrase in (("can",), ("tin",)) and _modal_can(toks, i):
                     continue
                 if phrase == ("post",) and i > 0 and toks[i - 1] not in DETERMINERS:
                     continue
                 hit = (n, bases, phrase, specific)
+                break
+            if len(window) == n and window[:-1] == phrase[:-1] and \
+                    window[-1] in (phrase[-1] + "s", phrase[-1] + "es"):
+                hit, plural = (n, bases, phrase, specific), True  # "the apples"
                 break
         if hit is None:
             i += 1
@@ -482,7 +505,7 @@ def _objects(toks: list[str], labels: list[str]) -> list[ObjectRef]:
                 n += 1
         part = "shaft" if set(phrase) & SHAFT_WORDS else None
         out.append(ObjectRef(" ".join(toks[start:i + n]), start, i + n, cands, True,
-                             part=part, generic=not specific))
+                             part=part, generic=not specific, plural=plural))
         for k in range(start, i + n):
             used[k] = True
         i += n
@@ -570,9 +593,10 @@ def _relation_before(toks: list[str], lo: int, hi: int) -> tuple[str | None, boo
                 break
         i += 1
     window = toks[lo:hi]
-    neg = any(w in ("not", "never") for w in window) or \
-        _has(window, ("instead", "of")) or _has(window, ("rather", "than")) or \
-        _has(window, ("other", "than")) or "except" in window or _has(window, ("but", "not"))
+    neg = any(w in ("not", "never", "except", "excluding") for w in window) or any(
+        _has(window, p) for p in (("instead", "of"), ("rather", "than"), ("other", "than"),
+                                  ("anywhere", "but"), ("anything", "but"), ("apart", "from"),
+                                  ("away", "from", "the", "top")))
     return rel, neg, at
 
 
@@ -807,7 +831,8 @@ def _offset(objs: list[ObjectRef], a: int, b: int) -> list[ObjectRef]:
     for o in objs:
         if o.start >= a and o.end <= b:
             out.append(ObjectRef(o.text, o.start - a, o.end - a, list(o.candidates), o.known,
-                                 o.relation, o.part, o.negated, o.generic, o.pronoun))
+                                 o.relation, o.part, o.negated, o.generic, o.pronoun,
+                                 o.plural))
     return out
 
 
@@ -855,6 +880,19 @@ def _expand(c: Clause, labels: list[str]) -> list[Clause]:
             right = _read(verb_toks + toks[at:], labels)
             return [*_expand(left, labels), *_expand(right, labels)]
     # coordinated themes sharing one goal
+    # "put the apples on the plate": one clause per apple in view
+    if c.theme is not None and c.theme.plural and len(c.theme.candidates) > 1 and \
+            len(c.themes) == 1:
+        t = c.theme
+        head = toks[:t.start]
+        if head and head[-1] in ("both", "all"):
+            head = head[:-1]
+        def name(lb: str) -> list[str]:  # "apple" is ambiguous among apples; "first apple" not
+            words = lb.replace("_", " ").split()
+            return words if words[-1].isdigit() else ["first", *words]
+
+        return [_read(head + name(lb) + toks[t.end:], labels) for lb in t.candidates]
+
     def joined(a: ObjectRef, b: ObjectRef) -> bool:
         gap = [t for t in toks[a.end:b.start] if t not in DETERMINERS]
         return gap in (["and"], [","], [",", "and"], ["as", "well", "as"])
@@ -905,6 +943,11 @@ def parse(command: str, labels: list[str]) -> Command:
             clauses.insert(len(clauses) - 1, c)
         else:
             clauses.append(c)
+    # greetings and fillers around a command are no steps ("hello! could you ...")
+    if len(clauses) > 1:
+        content = [c for c in clauses if c.verb is not None or c.objects or c.leading is not None
+                   or c.copula]
+        clauses = content or clauses[:1]
     # a verb-less clause after a verb inherits it ("... and the ring in the box")
     flat: list[Clause] = []
     for c in clauses:
