@@ -141,6 +141,8 @@ class ClaspApp(App):
         timer.start()
         try:
             load()
+            if hasattr(reasoner, "skill_scores"):  # the library's skill texts, embedded once
+                reasoner.skill_scores("warm up", self.assistant.library.schemas())
         except Exception as exc:  # a reasoner that cannot load says why; the app stays up
             done.set()
             self._emit(Event("error", f"reasoner {name}: {exc}", {"reason": str(exc)}))

@@ -419,7 +419,7 @@ class EmbeddedReasoner:
         if c.direction is not None:
             return None
         info = models_info or {}
-        sims = skill_similarity(reading.masked(c), skills)
+        sims: dict[str, float] = {}
 
         def has(s: SkillSchema, ph: str) -> bool:
             role = s.role_of(ph)
@@ -431,6 +431,8 @@ class EmbeddedReasoner:
 
         def pick(ph: str, avoid: str | None) -> SkillSchema | None:
             cands = [s for s in skills if has(s, ph)]
+            if len(cands) > 1 and not sims:
+                sims.update(skill_similarity(reading.masked(c), skills))
             cands.sort(key=lambda s: (s.skill_name == avoid, -sims.get(s.skill_name, 0.0)))
             return cands[0] if cands else None
 
