@@ -11,7 +11,9 @@
 # `heldout: true` cases were written before any tuning of the embedded reasoner and never tuned on
 # (batch 1: before the reasoner existed; batch 2: later, run once and left as it scored;
 # batch 3: written for the sentence-level reader and the semantic gate before they were tuned,
-# run once at the end and left as it scored).
+# run once: batches 1-3 scored 109/112 (batch 2 22/23, batch 3 62/64); three general causes
+# were then fixed (see the README), so batches 1-3 are no longer untouched; batch 4: written
+# after those fixes, run once and left as it scored).
 version: 1
 
 scenes:   # name -> list of objects (a scene file's `objects:` list)
@@ -284,3 +286,54 @@ heldout:
   - {heldout: true, batch: 3, command: "pour the spam into the can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
   - {heldout: true, batch: 3, command: "put the ring onto the peg", scene: ring_station, expect: request_demo, missing: insert}
   - {heldout: true, batch: 3, command: "fit the bearing over the spindle", scene: ring_station, expect: request_demo, missing: insert}
+  # batch 4: written after the batch 3 run and its fixes, run once, not tuned on
+  - {heldout: true, batch: 4, command: "go ahead and put the apple on the dish", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 4, command: "set the fruit inside the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "carry the potted meat can over to the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {heldout: true, batch: 4, command: "please empty the tin of meat into the coffee tin", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 4, command: "could you tip the contents of the meat tin into the yellow box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "bring the red ball to the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 4, command: "relocate the apple into the box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "pop the bearing into the purple box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 4, command: "would you put the ring back in its box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 4, command: "pour the teal can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: master_chef_can, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "put the apple on teh plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 4, command: "pour the meat can itno the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "place the appel in the crakcer box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "put hte apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 4, command: "poor the spam into the box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "don't move the apple", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "do not pour anything into the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "leave the apple alone", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "put the meat can on the plate, not the apple", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {heldout: true, batch: 4, command: "rather than the plate, put the apple in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 4, command: "could you put the apple on the plate if I asked?", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "what happens when you pour the spam into the box?", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "do you think you can pour the meat can into the cracker box?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 4, command: "are there any cans on the table?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 4, command: "which objects can you see?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 4, command: "put the apple below the cracker box", scene: tabletop, expect: request_demo, missing: place under}
+  - {heldout: true, batch: 4, command: "set the apple by the plate", scene: tabletop, expect: request_demo, missing: place next to}
+  - {heldout: true, batch: 4, command: "place the meat can to the right of the plate", scene: tabletop, expect: request_demo, missing: place to the right of}
+  - {heldout: true, batch: 4, command: "put the apple at the back of the cracker box", scene: tabletop, expect: request_demo, missing: place behind}
+  - {heldout: true, batch: 4, command: "put the apple close to the master chef can", scene: tabletop, expect: request_demo, missing: place next to}
+  - {heldout: true, batch: 4, command: "drop the apple into the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 4, command: "pour the apple onto the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "place the plate onto the meat can", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "fill the plate with the spam", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "pour the apple into the ring box", scene: mixed, expect: clarify}
+  - {heldout: true, batch: 4, command: "put the apple in the cracker box and then put the meat can on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {heldout: true, batch: 4, command: "pour the spam into the coffee can, then set the apple on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}]}
+  - {heldout: true, batch: 4, command: "first put the ring in the ring box and then put the apple on the plate", scene: mixed, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}]}
+  - {heldout: true, batch: 4, command: "put the apple on the plate and afterwards wipe the table", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: request_demo, missing: wipe}]}
+  - {heldout: true, batch: 4, command: "open the cracker box and then put the apple in it", scene: tabletop, expect: request_demo, missing: open}
+  - {heldout: true, batch: 4, command: "put the meat can and the apple in the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}]}
+  - {heldout: true, batch: 4, command: "after you pour the meat can into the cracker box, put the apple on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}]}
+  - {heldout: true, batch: 4, command: "turn the plate upside down", scene: tabletop, expect: request_demo, missing: rotate}
+  - {heldout: true, batch: 4, command: "pile the cans on top of each other", scene: tabletop, expect: request_demo, missing: stack}
+  - {heldout: true, batch: 4, command: "clean the cracker box", scene: tabletop, expect: request_demo, missing: wipe}
+  - {heldout: true, batch: 4, command: "good afternoon", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 4, command: "ok thanks", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 4, command: "move it onto the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "put the spoon in the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 4, command: "pour the can into the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}

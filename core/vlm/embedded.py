@@ -207,7 +207,7 @@ class EmbeddedReasoner:
         if c.action is None:
             scores = action_scores(masked)
             chat = scores["chat"]
-            best_task = max(v for k, v in scores.items() if k != "chat")
+            best_task = max(v for k, v in scores.items() if k not in ("chat", "observe"))
             chatty = chat >= self.t_chat or chat + CHAT_MARGIN >= best_task
             content = [t for t in masked.split() if t not in FUNCTION and t != "object"
                        and t not in DETERMINERS]
@@ -478,7 +478,10 @@ class EmbeddedReasoner:
 def _imperative(c: Clause) -> str:
     """The clause as a plain imperative: 'put the apple on the plate'."""
     if c.verb is None or c.theme is None:
-        return c.text().rstrip(" ?.!")
+        words = c.text().rstrip(" ?.!").split()
+        while words and words[0] in ("please", "kindly", "do", "not", "never"):
+            words.pop(0)
+        return " ".join(words)
     verb = c.verb
     if verb == "fill" and c.goal is not None:
         return f"fill {_the(c.goal)} with {_the(c.theme)}"

@@ -80,8 +80,9 @@ def command_action(reading: Command, clause: Clause) -> tuple[str | None, float,
     scores = action_scores(reading.masked(clause))
     chat = scores.pop("chat")
     best = nearest_action(scores, clause)
+    task = max(v for k, v in scores.items() if k != "observe")
     if scores[best] < T_ACTION or chat >= max(T_CHAT, scores[best]) or \
-            (not clause.objects and chat + CHAT_MARGIN >= scores[best]):
+            (not clause.objects and chat + CHAT_MARGIN >= task):
         return None, scores[best], f"no action prototype fits ({best} {scores[best]:.2f})"
     return best, scores[best], f"nearest action prototype {best} ({scores[best]:.2f})"
 

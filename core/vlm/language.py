@@ -167,6 +167,11 @@ ADVERBS = {"carefully", "gently", "slowly", "quickly", "softly", "please", "now"
            "over", "away", "afterwards", "afterward", "later", "first", "kindly", "once", "soon",
            "there", "here", "for", "me", "us", "at", "all", "completely", "fully", "well",
            "off", "in", "along", "together", "somewhere", "anywhere"}
+IDIOM_NOUNS = {"lot", "lots", "ton", "tons", "bunch", "while", "little", "favour", "favor",
+               "try", "minute", "sec", "look", "chance", "break", "rest", "question", "joke",
+               "day", "night", "morning", "evening", "name", "problem", "pity", "shame", "idea",
+               "mess", "moment", "robot", "arm", "hand"}
+"""Nouns after a determiner that name no object ("thanks a lot", "have a look", "good idea")."""
 SEPARATORS = {";", ".", "!", "?"}
 THEN_WORDS = {"then", "afterwards", "afterward", "next", "finally", "later", "subsequently",
               "lastly", "thereafter", "after"}
@@ -353,13 +358,18 @@ def _distance(a: str, b: str, limit: int) -> int:
 def _correct(word: str, labels_vocab: frozenset[str]) -> str | None:
     """The vocabulary word ``word`` is a typo of, or None.
 
-    Only words no vocabulary knows are corrected; 4-letter words only by a swapped, missing or
-    extra letter (not a substituted one: "bake" is not "take"), longer words by one edit, words of
-    8 letters or more by two. The closest candidate must be unique.
+    Only words no vocabulary knows are corrected; 3-letter words only by a missing letter,
+    4-letter words only by a swapped, missing or extra letter (not a substituted one: "bake" is
+    not "take"), longer words by one edit, words of 8 letters or more by two. The closest
+    candidate must be unique.
     """
-    if len(word) < 4 or not word.isalpha():
+    if len(word) < 3 or not word.isalpha():
         return None
     vocab = _content_vocab() | labels_vocab
+    if len(word) == 3:  # only a missing letter: "pur" -> "pour" (not "put": a substitution)
+        hits = [v for v in vocab if len(v) == 4 and v[0] == word[0] and any(
+            v[:k] + v[k + 1:] == word for k in range(4))]
+        return hits[0] if len(hits) == 1 else None
     limit = 1 if len(word) < 8 else 2
     best, best_d = [], limit + 1
     for v in vocab:
@@ -529,7 +539,7 @@ def _unknown_nouns(toks: list[str], used: list[bool], out: list[ObjectRef]) -> N
             j += 1
         if j < len(toks) and used[j]:
             continue  # an adjective before a known object ("the red apple")
-        if not words or any(w in NON_OBJECTS for w in words):
+        if not words or any(w in NON_OBJECTS or w in IDIOM_NOUNS for w in words):
             continue
         if _lemma(words[0]) in VERB_CLASS or _lemma(words[0]) in OTHER_ACTIONS:
             continue
@@ -766,6 +776,11 @@ def _clause(toks: list[str], objs: list[ObjectRef]) -> Clause:
             c.negated = True
     if c.verb_class == "transfer" and any(w in ("contents", "content") for w in toks):
         c.verb_class = "pour"  # "transfer the contents of the tin into the can"
+    if v_at is None:  # "please don't touch the apple": a negated verb the tables do not know
+        body = [w for w in toks if w not in ("please", "kindly", ",")]
+        if (body[:2] == ["do", "not"] or body[:1] == ["never"]) and \
+                not any(_has(toks, p) for p in NOT_NEGATION):
+            c.negated = True
     c.copula = v_at is None and any(w in ("is", "are", "was", "were", "sits", "lies")
                                     for w in toks)
     anchor = v_at + 1 if v_at is not None else 0
