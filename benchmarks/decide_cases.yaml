@@ -337,3 +337,56 @@ heldout:
   - {heldout: true, batch: 4, command: "move it onto the plate", scene: tabletop, expect: clarify}
   - {heldout: true, batch: 4, command: "put the spoon in the cracker box", scene: tabletop, expect: clarify}
   - {heldout: true, batch: 4, command: "pour the can into the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  # batch 5: written after the batch 4 run and its fix, run once, not tuned on
+  - {heldout: true, batch: 5, command: "hey robot, put the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 5, command: "place the red apple in the cracker box please", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 5, command: "transfer the spam can onto the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}
+  - {heldout: true, batch: 5, command: "i'd like the coffee can on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: master_chef_can, target: plate}}
+  - {heldout: true, batch: 5, command: "get the apple onto the dish", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 5, command: "could you fill the coffee can with the contents of the potted meat can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 5, command: "tip the spam over the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 5, command: "put the bearing ring in the box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 5, command: "move the ring to the ring box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 5, command: "dump the meat can into the big can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 5, command: "put the apple on the palte", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 5, command: "pour the meat can into the craker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 5, command: "plase put the apple in the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 5, command: "put the aple in the box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 5, command: "pour teh spam into the box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 5, command: "do not touch anything", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "never move the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "don't pour the spam into the box, pour it into the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 5, command: "put the apple in the cracker box and not on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}
+  - {heldout: true, batch: 5, command: "please don't do that", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "what would you do with the apple?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 5, command: "is the meat can empty?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 5, command: "where did you put the apple?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 5, command: "suppose I asked you to stack the cans, what would you do?", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "if you could, please put the apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 5, command: "put the apple underneath the cracker box", scene: tabletop, expect: request_demo, missing: place under}
+  - {heldout: true, batch: 5, command: "position the apple beside the plate", scene: tabletop, expect: request_demo, missing: place next to}
+  - {heldout: true, batch: 5, command: "place the meat can in front of the plate", scene: tabletop, expect: request_demo, missing: place in front of}
+  - {heldout: true, batch: 5, command: "put the apple to the left of the cracker box", scene: tabletop, expect: request_demo, missing: place to the left of}
+  - {heldout: true, batch: 5, command: "set the apple near the coffee can", scene: tabletop, expect: request_demo, missing: place next to}
+  - {heldout: true, batch: 5, command: "put the apple between the cans", scene: tabletop, expect: request_demo, missing: place between}
+  - {heldout: true, batch: 5, command: "pour the plate into the coffee can", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "put the coffee can on the apple", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "fill the apple with the spam", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "put the ring box on the ring", scene: mixed, expect: clarify}
+  - {heldout: true, batch: 5, command: "pour the spam onto the apple", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "put the apple on the plate, then put the coffee can in the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: master_chef_can, target: cracker_box}}]}
+  - {heldout: true, batch: 5, command: "pour the spam into the cracker box and after that place the apple in the coffee can", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: apple, target: master_chef_can}}]}
+  - {heldout: true, batch: 5, command: "move the apple to the plate and stack the cans", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: request_demo, missing: stack}]}
+  - {heldout: true, batch: 5, command: "put the apple and the coffee can on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: master_chef_can, target: plate}}]}
+  - {heldout: true, batch: 5, command: "first shake the coffee can, then pour it into the cracker box", scene: tabletop, expect: request_demo, missing: shake}
+  - {heldout: true, batch: 5, command: "grab the spam, pour it into the box, then put it on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {heldout: true, batch: 5, command: "put the apple in the cracker box then the spam on the plate", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: cracker_box}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: plate}}]}
+  - {heldout: true, batch: 5, command: "squash the apple", scene: tabletop, expect: request_demo, missing: squeeze}
+  - {heldout: true, batch: 5, command: "throw the meat can across the room", scene: tabletop, expect: request_demo, missing: throw}
+  - {heldout: true, batch: 5, command: "unscrew the cap of the coffee can", scene: tabletop, expect: request_demo, missing: screw}
+  - {heldout: true, batch: 5, command: "pull the cracker box closer", scene: tabletop, expect: request_demo, missing: pull}
+  - {heldout: true, batch: 5, command: "how's it going?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 5, command: "cheers", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 5, command: "put the banana in the box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "pour it into the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 5, command: "put the can on the plate", scene: tabletop, expect: clarify}

@@ -867,6 +867,16 @@ def _replace_pronoun(c: Clause, ante: ObjectRef, labels: list[str]) -> Clause:
     return c
 
 
+def _goal_pronoun(c: Clause) -> bool:
+    """Whether the clause's pronoun follows a goal preposition ("in it", "on top of it")."""
+    toks = c.tokens
+    for i, t in enumerate(toks):
+        if t == c.pronoun and i > 0:
+            rel, _, _ = _relation_before(toks, max(0, i - 4), i)
+            return rel in GOAL_RELATIONS
+    return False
+
+
 def _read(toks: list[str], labels: list[str]) -> Clause:
     return _clause(toks, _objects(toks, labels))
 
@@ -978,6 +988,12 @@ def parse(command: str, labels: list[str]) -> Command:
         ante = (last.theme or last.goal) if last is not None else None
         if c.pronoun and ante is not None and c.theme is None:
             c = _replace_pronoun(c, ante, labels)
+        elif c.pronoun and last is not None and c.goal is None and _goal_pronoun(c):
+            # "open the box and then put the apple in it": the target is an earlier object
+            prior = [o for o in (last.theme, last.goal) if o is not None and o.candidates and
+                     (c.theme is None or o.candidates != c.theme.candidates)]
+            if prior:
+                c = _replace_pronoun(c, prior[0], labels)
         elif c.theme is None and c.verb_class in ("transfer", "pour", "insert") and \
                 last is not None and last.verb_class == "grasp" and last.theme is not None:
             c = _with_theme(c, last.theme, labels)  # "grab the apple and drop onto the plate"
