@@ -8,12 +8,17 @@
 # Skills: the seed library, pick_and_place (roles object, target; demonstrated apple -> plate)
 # and pick_and_pour (roles source, target; potted_meat_can -> cracker_box); see
 # core.vlm.cases.seed_schemas. Run: `python -m core.vlm.cases` (prints accuracy as JSON).
-# `heldout: true` cases were written before any tuning of the embedded reasoner and never tuned on
-# (batch 1: before the reasoner existed; batch 2: later, run once and left as it scored;
-# batch 3: written for the sentence-level reader and the semantic gate before they were tuned,
-# run once: batches 1-3 scored 109/112 (batch 2 22/23, batch 3 62/64); three general causes
-# were then fixed (see the README), so batches 1-3 are no longer untouched; batch 4: written
-# after those fixes, run once and left as it scored).
+# `heldout: true` cases were written before the tuning they measure and never tuned on; each
+# batch was run once and its score recorded here:
+#   batch 1: before the embedded reasoner existed;
+#   batch 2: later, run once and left as it scored;
+#   batch 3: written for the sentence-level reader and the semantic gate before they were tuned.
+#     First run: batches 1-3 109/112 (batch 2 22/23, batch 3 62/64). Three general causes were
+#     then fixed (observe prototypes counted as a task against small talk, a negated verb the
+#     tables do not know, 3-letter typos), so batches 1-3 are no longer untouched;
+#   batch 4: written after those fixes. First run 48/50; a pronoun as the target ("put the
+#     apple in it") was then resolved, so batch 4 is no longer untouched either;
+#   batch 5: written after that fix. First run 52/52.
 version: 1
 
 scenes:   # name -> list of objects (a scene file's `objects:` list)
