@@ -176,9 +176,11 @@ def test_unsure_decision_asks_first_and_yes_runs_it(library):
 def test_plan_stops_at_the_first_failed_step(library):
     a = _assistant(library)
     try:
-        checks = iter([False])  # the plan's own check passes; the arm is then stopped at once
+        def moving():  # stop the arm as soon as it starts: the first step fails
+            return any(e.kind == "execution" for e in a.events)
+
         ev = a.handle("put the apple on the plate and then put the meat can in the cracker box",
-                      should_stop=lambda: next(checks, True))
+                      should_stop=moving)
         kinds = _kinds(ev)
         assert kinds.count("outcome") == 1 and kinds.count("decision") == 1
         stop = [e for e in ev if e.kind == "info" and e.data.get("stopped")]

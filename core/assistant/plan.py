@@ -53,8 +53,12 @@ def act(a: Assistant, d: Decision, command: str, should_stop: Stop = None) -> No
     elif d.decision == "clarify":
         a.pending_clarify = {"command": d.command or command, "slot": d.slot,
                              "question": d.message}
-        a.emit("clarify", d.message, question=d.message, slot=d.slot)
+        message = a.clarify_message(d, command)
+        a.emit("clarify", message, question=message, slot=d.slot)
     elif d.decision == "request_demo":
+        shown = (d.steps[0].command if d.steps else d.command) or command
+        if not a.can_learn(d, shown):
+            return
         a.pending, a.pending_command = d, d.command or command
         a.emit("demo_request", d.message, missing=d.missing, message=d.message,
                command=d.command or command)
@@ -69,14 +73,19 @@ def act(a: Assistant, d: Decision, command: str, should_stop: Stop = None) -> No
 
 
 def run_decision(a: Assistant, d: Decision, should_stop: Stop = None) -> dict:
-    """Execute a match or a composition (the composed skill is added to the library first)."""
+    """Execute a match or a composition (the composed skill is added to the library first);
+    a skill whose preconditions fail in the scene raises
+    :class:`~core.assistant.preconditions.PreconditionError` before it starts."""
     if d.decision == "compose":
+        a._require(d.composed, d.bindings)
         a.library.add(d.composed, overwrite=True)
         a.emit("skill_added", f"added composed skill **{d.composed.name}**",
                skill=d.composed.name, schema=d.composed.schema.to_dict(),
                parents=d.composed.provenance.get("parents", []))
         return a.execute(d.composed, d.bindings, should_stop)
-    return a.execute(a.library.load(d.skill), d.bindings, should_stop)
+    skill = a.library.load(d.skill)
+    a._require(skill, d.bindings)
+    return a.execute(skill, d.bindings, should_stop)
 
 
 def run_plan(a: Assistant, d: Decision, should_stop: Stop = None) -> bool:
@@ -99,6 +108,8 @@ def run_plan(a: Assistant, d: Decision, should_stop: Stop = None) -> bool:
                        plan_step=k + 1, stopped=True)
                 return False
         elif step.decision == "request_demo":
+            if not a.can_learn(step, step.command or rest):
+                return False
             a.pending, a.pending_command = step, rest
             a.emit("demo_request", step.message, missing=step.missing, message=step.message,
                    command=rest)
