@@ -58,7 +58,11 @@ def _options(p: argparse.ArgumentParser, *, top: bool, scene: bool = True, world
         p.add_argument("--perception", default=d(None), choices=PERCEPTION,
                        help="where object poses come from (default: vision, the rendered camera)")
     p.add_argument("--reasoner", default=d(None), choices=REASONERS,
-                   help="reasoner backend (default: embedded)")
+                   help="reasoner backend (default: embedded, or the config file's)")
+    p.add_argument("--reasoner-config", metavar="FILE", default=d(None),
+                   help="reasoner settings, YAML (reasoner, base_url, model, model_path, ...); "
+                   "else CLASP_OPENAI_BASE_URL, CLASP_OPENAI_MODEL, CLASP_OPENAI_API_KEY, "
+                   "CLASP_MODEL_PATH")
     if json_out:
         p.add_argument("--json", action="store_true", default=d(False),
                        help="machine-readable JSON instead of text")
@@ -99,6 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=_Formatter, epilog=scenes)
     r.add_argument("file", metavar="FILE", help="one chat line per line; # comments")
     _options(r, top=False, json_out=True)
+    r.add_argument("--yes", action="store_true", default=argparse.SUPPRESS,
+                   help="run decisions without asking 'Shall I ...?' when unsure")
 
     d = sub.add_parser("decide", help=SUBCOMMANDS["decide"], description=_wrap(
                        SUBCOMMANDS["decide"] + ", with the scene's objects as if detected; "
@@ -166,7 +172,7 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
 
 
 DEFAULTS = {"library": None, "scene": None, "seed": None, "perception": None, "reasoner": None,
-            "json": False, "verbose": False}
+            "json": False, "verbose": False, "reasoner_config": None, "yes": False}
 """Values of options not given anywhere (sub-parsers leave them out, see :func:`_options`)."""
 
 
@@ -220,18 +226,22 @@ def main(argv: list[str] | None = None) -> int:
             src = _resolve_scene(args.command, args.scene)
             return run_file(args.file, library=library, as_json=args.json,
                             reasoner=args.reasoner, scene=src.arg, seed=args.seed,
-                            perception=args.perception)
+                            perception=args.perception, reasoner_config=args.reasoner_config,
+                            yes=args.yes)
         if args.command == "decide":
+            os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small products: 1 thread
             from core.assistant.runner import decide_main
 
             src = _resolve_scene(args.command, args.scene)
             return decide_main(args.cmd, scene=src.arg, library=library, as_json=args.json,
-                               reasoner=args.reasoner, seed=args.seed)
+                               reasoner=args.reasoner, seed=args.seed,
+                               reasoner_config=args.reasoner_config)
         src = _resolve_scene(args.command, args.scene)
         from clasp_tui.app import run_app
 
         return run_app(library=library, scene=src.arg, seed=args.seed,
-                       reasoner=args.reasoner, perception=args.perception or "vision")
+                       reasoner=args.reasoner, perception=args.perception or "vision",
+                       reasoner_config=args.reasoner_config)
     except _SceneArgError:
         return 2
     except KeyboardInterrupt:

@@ -191,7 +191,8 @@ def test_headless_stderr_is_quiet_unless_verbose(tmp_path):
     assert "match pick_and_place" in quiet.stdout
     loud = subprocess.run([*cmd, "--verbose"], capture_output=True, text=True, env=env,
                           cwd=ROOT, timeout=300)
-    assert loud.returncode == 0 and "Loading weights" in loud.stderr
+    # the embedded reasoner's encoder is numpy now: no model loader writes a progress bar
+    assert loud.returncode == 0 and "match pick_and_place" in loud.stdout
     script = tmp_path / "scene.clasp"
     script.write_text("/scene ring_station\n")  # builds the simulated workcell
     run = [sys.executable, "-m", "clasp_tui.cli", "run", str(script), "--library",

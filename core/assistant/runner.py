@@ -183,14 +183,18 @@ class _TextPrinter:
 
 def run_file(path: str, library: str | None = None, as_json: bool = False,
              reasoner: str | None = None, out=None, scene: str = "tabletop",
-             seed: int | None = None, perception: str | None = None) -> int:
+             seed: int | None = None, perception: str | None = None,
+             reasoner_config: str | None = None, yes: bool = False) -> int:
     """Run a scripted command file; returns 0 when no line ended in an error or a failed
-    outcome, 1 otherwise (2 if the file cannot be read).
+    outcome, 1 otherwise (2 if the file cannot be read or the reasoner cannot be built).
 
     One chat line per line; ``#`` comments; ``/scene NAME [--seed N]``, ``/perception MODE``,
-    ``/library DIR``; a demonstration request is answered by the next line.
+    ``/library DIR``; a demonstration request or a question ("Shall I ...?") is answered by
+    the next line (``yes=True`` runs unsure decisions without asking).
     """
+    from core.assistant.plan import CONFIRM_BELOW
     from core.assistant.session import Assistant
+    from core.vlm.reasoner import ReasonerError
 
     out = out or sys.stdout
     try:
@@ -209,8 +213,13 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
     summary = RunSummary()
     t0 = time.perf_counter()
     kwargs = {} if perception is None else {"perception": perception}
-    assistant = Assistant(library=library, reasoner=reasoner or "embedded", emit=emit,
-                          scene=scene, seed=seed, **kwargs)
+    try:
+        assistant = Assistant(library=library, reasoner=reasoner, emit=emit, scene=scene,
+                              seed=seed, reasoner_config=reasoner_config,
+                              confirm_below=0.0 if yes else CONFIRM_BELOW, **kwargs)
+    except ReasonerError as exc:
+        print(f"clasp run: {exc}", file=sys.stderr)
+        return 2
     try:
         for raw in lines:
             line = raw.strip()
@@ -231,12 +240,12 @@ def run_file(path: str, library: str | None = None, as_json: bool = False,
 
 def decide_main(command: str, scene: str = "tabletop", library: str | None = None,
                 as_json: bool = False, reasoner: str | None = None, seed: int | None = None,
-                out=None) -> int:
+                out=None, reasoner_config: str | None = None) -> int:
     """Print one decision for ``command`` with the objects of ``scene`` (a scene name or a
     YAML scene file); returns 0, or 2 when the scene, the library or the reasoner fails."""
     from core.assistant.decision import decide
     from core.assistant.scene_source import resolve_scene
-    from core.vlm.reasoner import make_reasoner
+    from core.vlm.reasoner import ReasonerError, make_reasoner
     from skill_library.library import SkillLibrary
 
     out = out or sys.stdout
@@ -246,8 +255,10 @@ def decide_main(command: str, scene: str = "tabletop", library: str | None = Non
             print(f"clasp decide: warning: {note}", file=sys.stderr)
         obs = src.observation(seed)
         lib = SkillLibrary.ensure(library)
-        d = decide(command, obs, lib, make_reasoner(reasoner or "embedded"))
-    except (OSError, ValueError, KeyError) as exc:
+        backend = make_reasoner(reasoner or (None if reasoner_config else "embedded"),
+                                config_file=reasoner_config)
+        d = decide(command, obs, lib, backend)
+    except (OSError, ValueError, KeyError, ReasonerError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"clasp decide: {msg}", file=sys.stderr)
         return 2

@@ -14,6 +14,7 @@ import numpy as np
 from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
 from core.assistant.learn import learn_skill
+from core.assistant.plan import CONFIRM_BELOW, act, answer_pending, has_pending
 from core.assistant.preconditions import Check, PreconditionError, check_execution, check_teaching
 from core.assistant.refine import COMMANDS as REFINE_COMMANDS
 from core.assistant.refine import refine_command
@@ -83,6 +84,12 @@ class Assistant:
     demo_style : str
         How the demonstrator shows a missing skill when the user says "yes": ``human`` (a
         person's variation, the default) or ``scripted`` (near-copies, for tests).
+    confirm_below : float
+        Decisions to move with a lower confidence are confirmed first ("Shall I ...?"); 0 never
+        asks (``clasp run --yes``).
+    reasoner_config : path or None
+        A reasoner YAML (:func:`core.vlm.reasoner.make_reasoner`), used when ``reasoner`` is not
+        an instance.
     """
 
     def __init__(self, library: SkillLibrary | str | Path | None = None, scene: str = "tabletop",
@@ -90,11 +97,16 @@ class Assistant:
                  reasoner: str | Reasoner | None = "embedded",
                  emit: Callable[[Event], None] | None = None, cameras: int = 1,
                  scene_file: str | None = None, demo_seed: int | None = None,
-                 demo_style: str = "human") -> None:
+                 demo_style: str = "human", confirm_below: float = CONFIRM_BELOW,
+                 reasoner_config: str | Path | None = None) -> None:
         self.library = library if isinstance(library, SkillLibrary) else \
             SkillLibrary.ensure(library)
-        self.reasoner: Reasoner = make_reasoner(reasoner or "embedded") \
-            if not hasattr(reasoner, "match") else reasoner
+        self.reasoner: Reasoner = reasoner if hasattr(reasoner, "match") else \
+            make_reasoner(reasoner or (None if reasoner_config else "embedded"),
+                          config_file=reasoner_config)
+        self.confirm_below = float(confirm_below)
+        self.pending_confirm: Decision | None = None
+        self.pending_clarify: dict | None = None
         from core.assistant.scene_source import resolve_scene
 
         resolve_scene(scene)  # an unknown scene name fails here, listing the known ones
@@ -214,6 +226,8 @@ class Assistant:
                 return []
             if line.startswith("/"):
                 self._slash(line)
+            elif has_pending(self):
+                answer_pending(self, line, should_stop)
             elif self.pending is not None:
                 self._answer(line, should_stop)
             else:
@@ -241,6 +255,8 @@ class Assistant:
             d = decide(command, obs, self.library, self.reasoner)
         finally:
             self.progress("deciding", "decided", phase="end", fraction=1.0)
+        for warning in getattr(self.reasoner, "drain_warnings", list)():
+            self.emit("info", f"reasoner: {warning}", warning=warning)
         self.last_decision = d
         data = d.to_dict()
         self.emit("decision", d.message, **data)
@@ -249,39 +265,30 @@ class Assistant:
         return d
 
     def command(self, command: str, should_stop: Callable[[], bool] | None = None) -> Decision:
-        """Decide and, for a match or a composition, execute."""
+        """Decide and act: execute a match, a composition or a plan (confirmed first when
+        unsure), ask, or request a demonstration (see :mod:`core.assistant.plan`)."""
         d = self.decide(command)
         self._check_stop(should_stop, "command")
-        if d.decision == "reply":
-            self.emit("reply", d.message, text=d.message)
-        elif d.decision == "clarify":
-            message = d.message
-            absent = check_teaching(command, self.last_observation, self.scene_name)
-            if absent.scenes:  # "I don't see an apple here": say where there is one
-                message += (f" A scene with the `{'`, `'.join(absent.missing)}`: "
-                            + " or ".join(f"`/scene {x}`" for x in absent.scenes[:2]) + ".")
-            self.emit("clarify", message, question=message)
-        elif d.decision == "request_demo":
-            check = check_teaching(command, self.last_observation, self.scene_name)
-            if not check.ok:  # say what is missing before any demonstration screen opens
-                first = d.message.split(". ")[0].rstrip(".")
-                self.refuse(check, check.message(f"{first}, and I **can't learn it here**"))
-                return d
-            self.pending, self.pending_command = d, command
-            self.emit("demo_request", d.message, missing=d.missing, message=d.message,
-                      command=command)
-        elif d.decision == "compose":
-            self._require(d.composed, d.bindings)
-            self.library.add(d.composed, overwrite=True)
-            self.emit("skill_added", f"added composed skill **{d.composed.name}**",
-                      skill=d.composed.name, schema=d.composed.schema.to_dict(),
-                      parents=d.composed.provenance.get("parents", []))
-            self.execute(d.composed, d.bindings, should_stop)
-        else:
-            skill = self.library.load(d.skill)
-            self._require(skill, d.bindings)
-            self.execute(skill, d.bindings, should_stop)
+        act(self, d, command, should_stop)
         return d
+
+    def clarify_message(self, d: Decision, command: str) -> str:
+        """A clarifying question, with where to find an object that is not here."""
+        message = d.message
+        absent = check_teaching(command, self.last_observation, self.scene_name)
+        if absent.scenes:  # "I don't see an apple here": say where there is one
+            message += (f" A scene with the `{'`, `'.join(absent.missing)}`: "
+                        + " or ".join(f"`/scene {x}`" for x in absent.scenes[:2]) + ".")
+        return message
+
+    def can_learn(self, d: Decision, command: str) -> bool:
+        """Whether a demonstration of what ``d`` asks for can be given here; else refuse (what
+        is missing is said before any demonstration screen opens)."""
+        check = check_teaching(command, self.last_observation, self.scene_name)
+        if not check.ok:
+            first = d.message.split(". ")[0].rstrip(".")
+            self.refuse(check, check.message(f"{first}, and I **can't learn it here**"))
+        return check.ok
 
     def _require(self, skill: Skill, bindings: dict[str, str]) -> None:
         """Raise :class:`PreconditionError` unless ``skill`` can start with ``bindings`` in the
@@ -303,7 +310,8 @@ class Assistant:
             self.command(line, should_stop)
             return
         self.pending = self.pending_command = None
-        self.teach_scripted(request.missing or "", command or "", should_stop=should_stop)
+        shown = (request.steps[0].command if request.steps else request.command) or command
+        self.teach_scripted(request.missing or "", shown or "", should_stop=should_stop)
         self.emit("info", f"retrying: {command}", command=command)
         self.command(command, should_stop)
 
