@@ -56,11 +56,11 @@ def test_status_bar_follows_perception_and_library(app, tmp_path, monkeypatch):
     async def run():
         async with app.run_test(size=SIZE) as pilot:
             status = str(app.chat.query_one("#status").render())
-            assert "scene tabletop" in status and "perception truth" in status
+            assert "scene tabletop" in status and "perception vision" in status  # the default
             assert "reasoner embedded" in status and "library ~/lib (2 skills)" in status
-            await type_line(pilot, "/perception vision")
+            await type_line(pilot, "/perception truth")
             await wait_idle(pilot, app)
-            assert "perception vision" in str(app.chat.query_one("#status").render())
+            assert "perception truth" in str(app.chat.query_one("#status").render())
             await type_line(pilot, f"/library {tmp_path / 'other'}", keys=False)
             await wait_idle(pilot, app)
             status = str(app.chat.query_one("#status").render())

@@ -15,6 +15,7 @@ import numpy as np
 from core.assistant.frames import skill_convention
 from core.perception.types import Observation
 from core.tpkmp import KMP, compatibility, compose, retime
+from core.tpkmp.compatibility import eq1_literal
 from core.vlm.gate import check_composition, check_match
 from core.vlm.language import parse
 from core.vlm.reasoner import CompositionProposal, DecisionError, Reasoner, ReasonerError
@@ -228,6 +229,7 @@ def try_composition(proposal: CompositionProposal, library: SkillLibrary,
 
     info = {"parts": [{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts],
             "compatible": ok, "report": {**report_dict(report), "a": name(i), "b": name(j)},
+            "eq1_literal": eq1_literal(locals_[i], locals_[j], tau=tau).to_dict(),
             "pairs": [{"a": name(a), "b": name(b), "compatible": bool(r.compatible),
                        "reason": r.reason} for a, b, r in reports]}
     if not ok:
