@@ -92,6 +92,8 @@ MODEL_BOUNDS: dict[str, Any] = {
     "lambda_cov": Bound(1e-9, 1e9, lo_open=True),
     "cov_scale": Bound(0.0, 1.0e6, lo_open=True),
     "governance_samples": Bound(2, 5000, integer=True),
+    "arrangement_mean": Bound(-10.0, 10.0, unit="m"),
+    "arrangement_eigenvalue": Bound(1e-8, 1e4),
     "weight": Bound(-1e-9, 1.0 + 1e-9),  # [0, 1] up to rounding
 }
 """Bounds of a stored TP-KMP (``model`` in a skill file).
@@ -105,7 +107,9 @@ norm, ``gripper`` value; ``sigma`` each reference covariance symmetric (``|S - S
 sigma_asymmetry * max|S|``) with eigenvalues in ``sigma_eigenvalue`` (positive definite, a
 standard deviation of at most 100 m / rad); ``aux_quaternion`` unit within
 ``quaternion_norm``; the kernel length scale, the two regularisers and the covariance scale
-positive within their bounds; ``governance`` phase samples and weights in [0, 1].
+positive within their bounds; ``governance`` phase samples and weights in [0, 1];
+``arrangement`` means and covariance eigenvalues (the covariance is at least the arrangement's
+spread floor, 0.02 m squared, in a learned model).
 """
 
 HYPER_BOUNDS: dict[str, Any] = {
@@ -126,6 +130,7 @@ HYPER_BOUNDS: dict[str, Any] = {
     "dtw_band": Bound(0.0, 1.0),
     "fusion_iterations": Bound(1, 20, integer=True),
     "fusion_floor": (Bound(0.0, 1.0, unit="m"), Bound(0.0, 1.0, unit="rad")),
+    "extrapolation": bool,
 }
 """Bounds of the fit hyperparameters (``model.hyper`` and ``provenance.hyperparameters``);
 ``fusion_iterations`` is run at every prediction, the sizes at every retraining."""
@@ -237,23 +242,28 @@ def _check_unit(field: str, q: np.ndarray) -> None:
                          f"quaternion [x, y, z, w] (norm 1 +- {tol:g})")
 
 
-def _check_sigma(field: str, sigma: np.ndarray) -> None:
-    """Each (O, O) matrix symmetric positive definite with bounded eigenvalues."""
+def _check_sigma(field: str, sigma: np.ndarray, bound: Bound | None = None,
+                 index: bool = True) -> None:
+    """Each (O, O) matrix of ``sigma`` (N, O, O) symmetric positive definite with eigenvalues
+    in ``bound`` (default ``sigma_eigenvalue``); ``index`` names the matrix in the field."""
     scale = np.abs(sigma).max(axis=(1, 2))
     asym = np.abs(sigma - np.swapaxes(sigma, 1, 2)).max(axis=(1, 2))
     tol = MODEL_BOUNDS["sigma_asymmetry"]
     bad = np.nonzero(asym > tol * np.maximum(scale, 1e-300))[0]
     if len(bad):
         i = int(bad[0])
-        raise FieldError(f"{field}[{i}]", f"is not symmetric (|S - S^T| = {asym[i]:.3g}, "
-                         f"max |S| = {scale[i]:.3g}); allowed: symmetric to {tol:g} relative")
+        raise FieldError(f"{field}[{i}]" if index else field,
+                         f"is not symmetric (|S - S^T| = {asym[i]:.3g}, max |S| = "
+                         f"{scale[i]:.3g}); allowed: symmetric to {tol:g} relative")
     eig = np.linalg.eigvalsh(sigma)
-    bound = MODEL_BOUNDS["sigma_eigenvalue"]
-    bad = np.nonzero((eig[:, 0] <= bound.lo) | (eig[:, -1] > bound.hi))[0]
+    bound = bound or MODEL_BOUNDS["sigma_eigenvalue"]
+    low = (eig[:, 0] <= bound.lo) if bound.lo_open else (eig[:, 0] < bound.lo)
+    bad = np.nonzero(low | (eig[:, -1] > bound.hi))[0]
     if len(bad):
         i = int(bad[0])
-        raise FieldError(f"{field}[{i}]", f"has eigenvalues {eig[i, 0]:.3g} .. {eig[i, -1]:.3g};"
-                         f" allowed: positive definite, eigenvalues {bound.text()}")
+        raise FieldError(f"{field}[{i}]" if index else field,
+                         f"has eigenvalues {eig[i, 0]:.3g} .. {eig[i, -1]:.3g}; allowed: positive "
+                         f"definite, eigenvalues {bound.text()}")
 
 
 # ---------------------------------------------------------------------------- model
@@ -336,6 +346,8 @@ def validate_hyper(data: Any, where: str, frame_names: list[str] | None = None) 
             _validate_governance(value, field, frame_names)
         elif key == "composed_from" and frame_names is not None:
             _validate_composed_from(value, field, frame_names)
+        elif key == "arrangement" and frame_names is not None:
+            _validate_arrangement(value, field, frame_names)
         else:
             check_plain(value, field)
 
@@ -364,6 +376,23 @@ def _validate_governance(value: Any, field: str, frame_names: list[str]) -> None
     if extra:
         raise FieldError(f"{field}.{show(sorted(extra)[0], 64)}", "is not a governance field "
                          "(phase, weights)")
+
+
+def _validate_arrangement(value: Any, field: str, frame_names: list[str]) -> None:
+    """``{"p|q": {"mean": (5,), "cov": (5, 5)}}`` for frame pairs (:mod:`core.tpkmp.arrangement`):
+    finite means, SPD covariances with eigenvalues in ``arrangement_eigenvalue`` (their inverse
+    scales a frame's covariance at every prediction)."""
+    value = _mapping(field, value)
+    for key, entry in value.items():
+        pair = key.split("|") if isinstance(key, str) else []
+        if len(pair) != 2 or pair[0] == pair[1] or not set(pair) <= set(frame_names):
+            raise FieldError(f"{field}.{show(key, 64)}", "allowed keys: 'p|q' for two frames of "
+                             f"the model ({', '.join(frame_names)})")
+        entry = _mapping(f"{field}.{key}", entry)
+        _array(f"{field}.{key}.mean", entry.get("mean"), (5,), MODEL_BOUNDS["arrangement_mean"])
+        cov = _array(f"{field}.{key}.cov", entry.get("cov"), (5, 5))
+        _check_sigma(f"{field}.{key}.cov", cov[None], MODEL_BOUNDS["arrangement_eigenvalue"],
+                     index=False)
 
 
 def _validate_composed_from(value: Any, field: str, frame_names: list[str]) -> None:
