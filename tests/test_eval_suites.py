@@ -18,7 +18,7 @@ from core.evaluation.suites import ABLATION, OBJECT_SET, SUITES, Context, run_su
 FIELDS = {"suite", "group", "index", "seed", "base_seed", "split", "config", "decision",
           "success", "reason"}
 SIZES = {"object": 1, "pose": 1, "composition": 1, "gap": 2, "insert": 1, "user": 0}
-META = {"split": "dev", "seeds": [0], "demonstrations": 2, "demo_style": "scripted",
+META = {"split": "dev", "seeds": [0], "demonstrations": 2, "demo_style": "human",
         "pour_pair": {"source": "cracker_box", "target": "master_chef_can"}}
 
 

@@ -49,6 +49,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     ap.add_argument("--demos", type=int, default=4,
                     help="demonstrations per skill (default 4, as the paper)")
+    ap.add_argument("--style", choices=("human", "scripted"), default="human",
+                    help="how the demonstrator shows each skill: human (a person's variation, "
+                         "the default) or scripted (near-copies)")
     ap.add_argument("--work", default=str(Path(platformdirs.user_cache_dir("clasp")) / "eval"),
                     help="working directory for the trained skills (a cache keyed by the "
                          "demonstrations' seeds, the code and the settings)")
@@ -84,11 +87,12 @@ def eval_main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     runs, started = [], None
     for base in seeds:
-        work = Path(args.work).expanduser() / f"{args.split}_seed{base}_demos{args.demos}"
+        work = (Path(args.work).expanduser()
+                / f"{args.split}_seed{base}_demos{args.demos}_{args.style}")
         if args.fresh:
             shutil.rmtree(work, ignore_errors=True)
         work.mkdir(parents=True, exist_ok=True)
-        ctx = Context(work=work, split=args.split, seed=base, demos=args.demos,
+        ctx = Context(work=work, split=args.split, seed=base, demos=args.demos, style=args.style,
                       pour={"source": args.pour[0], "target": args.pour[1]},
                       ablation=not args.no_ablation)
         checkpoint = work / f"{args.name}_records.jsonl"
@@ -112,7 +116,7 @@ def eval_main(argv: list[str] | None = None) -> int:
         runs.append(res)
     result = pool(runs, names)
     meta = {"split": args.split, "seeds": seeds, "demonstrations": args.demos,
-            "demo_style": "scripted", "pour_pair": {"source": args.pour[0],
+            "demo_style": args.style, "pour_pair": {"source": args.pour[0],
                                                     "target": args.pour[1]}}
     doc = write_report(result, args.name, out, meta, partial=args.partial, run=started)
     rows = {k: {f: v[f] for f in ("successes", "trials", "rate", "ci95", "false_alarms",

@@ -89,7 +89,8 @@ class Context:
     demos : int
         Demonstrations per skill (the paper: 4).
     style : str
-        The demonstrator's style (``scripted``).
+        The demonstrator's style: ``human`` (the default: a person's variation) or
+        ``scripted`` (near-copies).
     pour : dict
         The pose suite's pour pair, ``{"source", "target"}`` (default :data:`POUR`).
     ablation : bool
@@ -102,7 +103,7 @@ class Context:
     split: str = "dev"
     seed: int = 0
     demos: int = 4
-    style: str = "scripted"
+    style: str = "human"
     pour: dict = field(default_factory=lambda: dict(POUR))
     ablation: bool = True
     trained: dict = field(default_factory=dict)

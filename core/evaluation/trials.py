@@ -107,8 +107,10 @@ def run_trial(spec: dict) -> dict:
 
 
 def _flow(spec: dict) -> dict:
-    """The Fig. 1 chat flow through :class:`core.assistant.session.Assistant`: ``spec["lines"]``
-    are typed in turn; the outcome is the physics verdict of the last ``outcome`` event."""
+    """A chat flow through :class:`core.assistant.session.Assistant`: ``spec["lines"]`` are
+    typed in turn (a "Shall I ...?" confirmation is answered "yes", as the user who typed the
+    command would, and counted); the outcome is the physics verdict of the last ``outcome``
+    event."""
     import tempfile
 
     from core.assistant.session import Assistant
@@ -118,11 +120,18 @@ def _flow(spec: dict) -> dict:
     assistant = Assistant(library=library, scene=spec["scene"], seed=spec["seed"],
                           perception=spec.get("perception", "vision"),
                           demo_seed=spec.get("demo_seed"))
-    events = []
+    events, confirmed = [], 0
     try:
         for line in spec["lines"]:
-            events += [{"line": line, "kind": e.kind, "message": e.message[:300]}
-                       for e in assistant.handle(line)]
+            got = assistant.handle(line)
+            # "Shall I ...?": the user who typed the command says yes (counted in the record)
+            while got and got[-1].kind == "clarify" and got[-1].data.get("confirm") \
+                    and confirmed < 5:
+                confirmed += 1
+                events += [{"line": line, "kind": e.kind, "message": e.message[:300]}
+                           for e in got]
+                line, got = "yes", assistant.handle("yes")
+            events += [{"line": line, "kind": e.kind, "message": e.message[:300]} for e in got]
     finally:
         assistant.close()
         if tmp is not None:
@@ -132,7 +141,7 @@ def _flow(spec: dict) -> dict:
     errors = [e["message"] for e in events if e["kind"] == "error"]
     reason = outcome.get("reason") or (f"error: {errors[0]}" if errors else "no execution")
     return {"success": bool(outcome.get("success", False)), "reason": reason,
-            "events": events, "decisions": decisions,
+            "events": events, "decisions": decisions, "confirmations": confirmed,
             "kinds": [e["kind"] for e in events]}
 
 
@@ -218,9 +227,9 @@ def _train(job: dict, t0: float) -> dict:
         recs = skill.recordings
     else:
         recs = demonstration_set(job["task"], n=int(job["n"]), seed=int(job["seed"]),
-                                 **job["roles"])
+                                 style=job.get("style", "scripted"), **job["roles"])
         skill = learn_skill(recs, lib, make_reasoner("embedded"), name_hint=job["name"],
-                            scene=f"scripted:{job['task']}")
+                            scene=f"{job.get('style', 'scripted')}:{job['task']}")
     source = skill.provenance.get("schema_source", "reasoner")
     expected = len(job["roles"]) - (job["task"] in HELD_AT_START)  # a held object is no frame
     if len(skill.schema.object_order) < expected:

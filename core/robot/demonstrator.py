@@ -171,7 +171,8 @@ class Habits:
         (segment index, seconds): the person stops after these segments.
     overshoot : float
         Probability that a precise approach first overshoots the goal (by 5-12 mm along the
-        motion) and then corrects back.
+        horizontal part of the motion, never down into what lies below) and then corrects
+        back.
     tremor : (float, float, (3,) float)
         Amplitude (m, at the TCP: what the recording shows), frequency (Hz) and per-axis phases
         of the hand's tremor (amplitude 0: none).
@@ -298,9 +299,11 @@ class _Person:
             return (p0 + b * d + np.sin(np.pi * b) * (bow + lift),
                     _exp(b * rv) @ R0)
 
-        overshoot = precise and self.rng.uniform() < self.habits.overshoot
+        flat = np.array([d[0], d[1], 0.0])  # never deeper into what is below the goal
+        overshoot = (precise and np.linalg.norm(flat) > 0.005
+                     and self.rng.uniform() < self.habits.overshoot)
         if overshoot:  # past the goal along the motion, then back by eye
-            beyond = d / max(np.linalg.norm(d), 1e-9) * self.rng.uniform(0.005, 0.012)
+            beyond = flat / np.linalg.norm(flat) * self.rng.uniform(0.005, 0.012)
             self.path(lambda b: (f(b)[0] + b * beyond, f(b)[1]), duration)
         else:
             self.path(f, duration)

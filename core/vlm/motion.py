@@ -32,8 +32,11 @@ TILT_POUR = np.deg2rad(45.0)
 """Tip (rad) of the held object's up axis away from the vertical that counts as pouring."""
 INSERT_SPEED = 0.06
 """Maximum mean descent speed (m/s) of a precise insertion."""
-INSERT_LATERAL = 0.006
-"""Maximum lateral spread (m) of the TCP during a precise insertion descent."""
+INSERT_LATERAL = 0.012
+"""Maximum lateral spread (m) of the (steadied) TCP path during an insertion descent. A person
+aligning a ring over a shaft corrects sideways as it goes on: 4-11 mm measured on human-style
+demonstrations (dev seeds), 1-3 mm on scripted ones; the descent must also end well below the
+shaft's top near its axis, which a place on the station never does."""
 INSERT_WINDOW = 0.05
 """Length (m) of the final descent judged for speed and precision."""
 MIN_SWING = 0.003
@@ -356,7 +359,8 @@ def _insert_descent(rec: Recording, phase: np.ndarray, i_g: int, end: int, other
 
     The last ``INSERT_WINDOW`` metres of the descent (within 2 cm of the shaft axis, ending at
     the lowest point before the release) must be slower than ``INSERT_SPEED`` with a lateral
-    spread under ``INSERT_LATERAL``, and end below the shaft's top (a place would stay above).
+    spread under ``INSERT_LATERAL`` (of the path steadied over :data:`TREMOR_WINDOW`), and end
+    below the shaft's top (a place would stay above).
     """
     for o in others:
         if not _is_shaft(o):
@@ -380,7 +384,7 @@ def _insert_descent(rec: Recording, phase: np.ndarray, i_g: int, end: int, other
             continue
         dt = float(rec.time[window[-1]] - rec.time[window[0]]) or 1e-9
         speed = drop / dt
-        lateral = float(np.ptp(rec.position[window, :2], axis=0).max())
+        lateral = float(np.ptp(_steady(rec.position[window, :2], rec.rate), axis=0).max())
         below = z_min < top - 0.01
         if speed < INSERT_SPEED and lateral < INSERT_LATERAL and below:
             events.append(MotionEvent("descent", float(phase[window[0]]), o["label"],
@@ -393,6 +397,20 @@ def _insert_descent(rec: Recording, phase: np.ndarray, i_g: int, end: int, other
                         f"lateral {lateral * 1000:.1f} mm, ends {(z_min - top) * 100:+.1f} cm "
                         "from the shaft top)")
     return None
+
+
+TREMOR_WINDOW = 0.2
+"""Seconds over which a path is averaged before its precision is judged: a person's hand shakes
+by a millimetre or two at 8-12 Hz (two periods fit in 0.2 s), and the shake is not the intent."""
+
+
+def _steady(xy: np.ndarray, rate: float) -> np.ndarray:
+    """``xy`` (n, d) averaged over :data:`TREMOR_WINDOW` (the ends kept as they are)."""
+    k = int(round(TREMOR_WINDOW * rate))
+    if k < 2 or len(xy) <= k:
+        return xy
+    kernel = np.ones(k) / k
+    return np.column_stack([np.convolve(xy[:, a], kernel, "valid") for a in range(xy.shape[1])])
 
 
 def _placed_on(rec: Recording) -> dict[str, str]:
