@@ -289,13 +289,19 @@ class TeachSession:
         Demonstrations asked for (the screen's "demo i of n").
     """
 
-    def __init__(self, assistant, n: int = 4) -> None:
+    def __init__(self, assistant, n: int = 4, task: str | None = None,
+                 roles: dict[str, str] | None = None) -> None:
         from core.robot.teach import Teleop
 
         self._teleop_cls = Teleop
         self.assistant = assistant
         self.n = n
+        self.task, self.roles = task, dict(roles or {})
         self.accepted: list = []
+        self.suspect = None
+        """(recording, DemoCheck) of the last demonstration when it failed its check: not kept
+        unless :meth:`keep` is called before the next one starts."""
+        self.last_check = None
         self.path: list[np.ndarray] = []
         self.base_seed = 0 if assistant.seed is None else int(assistant.seed)
         self.teleop = Teleop(assistant.ensure_world())
@@ -323,22 +329,41 @@ class TeachSession:
         """Start a demonstration (reloading the scene with a new seed after the first)."""
         if self.recording:
             return
+        self.suspect = None  # not kept: discarded by default
         if self.accepted:
             self._reload(self.base_seed + len(self.accepted))
         self.path = [np.asarray(self.teleop.world.arm.tcp_pose()[0], float)]
         self.teleop.start_recording()
 
     def stop(self):
-        """Stop, save to ``LIB/captures/`` and keep the recording; returns it."""
+        """Stop, save to ``LIB/captures/`` and check the recording against the task being taught
+        (:func:`core.robot.demo_check.check_demonstration`; without a task, that some object was
+        grasped and moved): kept when it passes, else held as :attr:`suspect` (discarded unless
+        :meth:`keep`). Returns the recording."""
         import time
+
+        from core.robot.demo_check import check_demonstration
 
         folder = Path(self.assistant.library.root) / "captures"
         folder.mkdir(parents=True, exist_ok=True)
         stamp = time.strftime("%Y%m%dT%H%M%S")
         rec = self.teleop.stop_recording(folder / f"teleop_{stamp}_{len(self.accepted):02d}.npz",
                                          task="teleop")
-        self.accepted.append(rec)
+        self.last_check = check_demonstration(self.teleop.world, rec, self.task, self.roles)
+        if self.last_check.ok:
+            self.accepted.append(rec)
+        else:
+            self.suspect = (rec, self.last_check)
         return rec
+
+    def keep(self) -> str:
+        """Keep the demonstration that failed its check after all; says what happened."""
+        if self.suspect is None:
+            return "nothing to keep"
+        rec, _ = self.suspect
+        self.suspect = None
+        self.accepted.append(rec)
+        return f"kept demonstration {len(self.accepted)} although it failed its check"
 
     def discard(self) -> str:
         """Drop the demonstration being recorded, else the last kept one; says which."""

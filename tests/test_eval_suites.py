@@ -17,14 +17,15 @@ from core.evaluation.suites import ABLATION, OBJECT_SET, SUITES, Context, run_su
 
 FIELDS = {"suite", "group", "index", "seed", "base_seed", "split", "config", "decision",
           "success", "reason"}
-SIZES = {"object": 1, "pose": 1, "composition": 1, "gap": 2, "insert": 1, "user": 0}
+SIZES = {"object": 1, "pose": 1, "composition": 1, "gap": 2, "insert": 1, "user": 0, "demos": 1}
 META = {"split": "dev", "seeds": [0], "demonstrations": 2, "demo_style": "human",
         "pour_pair": {"source": "cracker_box", "target": "master_chef_can"}}
 
 
 @pytest.fixture(scope="module")
 def ctx(tmp_path_factory):
-    return Context(work=tmp_path_factory.mktemp("eval_work"), split="dev", seed=0, demos=2)
+    return Context(work=tmp_path_factory.mktemp("eval_work"), split="dev", seed=0, demos=2,
+                   curve=(2, 3))
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +96,9 @@ def test_report_files_and_shape(smoke, tmp_path):
     saved = json.loads((tmp_path / "smoke.json").read_text())
     assert saved["split"] == "dev" and saved["seeds"] == [0]
     assert {"object", "pose_vision", "pose_manual", "composition", "gap", "insert",
-            "user"} <= set(saved) == set(doc)
+            "user", "demo_curve"} <= set(saved) == set(doc)
+    assert set(saved["demo_curve"]) == {"2", "3"}
+    assert all(v["trials"] == 1 for v in saved["demo_curve"].values())
     for key in ("object", "pose_vision", "composition", "insert", "user"):
         assert {"successes", "trials", "ci95", "records"} <= set(saved[key]), key
         lo, hi = saved[key]["ci95"]
@@ -106,7 +109,7 @@ def test_report_files_and_shape(smoke, tmp_path):
     md = (tmp_path / "smoke.md").read_text()
     assert "Partial results" in md and "| Experiment | Paper | CLASP" in md
     assert "90.9% (40/44)" in md and "literal Eq. 1" in md and "max_tilt_deg" in md
-    for png in ("smoke_object_heatmap.png", "smoke_generalisation.png"):
+    for png in ("smoke_object_heatmap.png", "smoke_generalisation.png", "smoke_demo_curve.png"):
         assert (tmp_path / "figures" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     meta = json.loads((tmp_path / "smoke.meta.json").read_text())
     assert meta["training"]["0"]["pick_apple"]["frames"] == ["object"]

@@ -25,7 +25,7 @@ async def settle(pilot, seconds: float) -> None:
 async def open_teach(pilot, app) -> None:
     """F4, then wait until the demonstration screen has its teaching session."""
     await pilot.press("f4")
-    for _ in range(100):
+    for _ in range(600):  # the app may still be loading its reasoner
         await pilot.pause(0.05)
         if isinstance(app.screen, DemoScreen) and app.screen.session is not None:
             return
@@ -53,8 +53,12 @@ def test_teleop_moves_the_hand_records_and_discards(tmp_path):
                                        atol=1e-9)
             assert tcp0[2] - st["position"][2] > 0.03  # the arm followed the hand down
             assert len(s.path) > 10
-            await pilot.press("space")  # stop: kept and saved
-            assert not s.recording and len(s.accepted) == 1
+            await pilot.press("space")  # stop: saved, but an aimless demo is not kept silently
+            assert not s.recording and s.accepted == []
+            assert screen.note.startswith("not kept: the gripper never closed")
+            assert "demo 1 of 4 · 0 kept" in str(screen.query_one("#state").render())
+            await pilot.press("y")  # the teacher keeps it anyway
+            assert len(s.accepted) == 1 and "although it failed its check" in screen.note
             files = sorted((lib.root / "captures").glob("*.npz"))
             assert len(files) == 1
             rec = Recording.load(files[0])

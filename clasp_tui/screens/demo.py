@@ -29,7 +29,7 @@ LIVE_AFTER_KEY = 2.0
 """Seconds the simulation keeps running after the last key (the arm settles), when idle."""
 
 KEYS = ("w/s +x/-x · a/d +y/-y · r/f up/down · u/o roll · i/k pitch · j/l yaw · g gripper · "
-        "space start/stop · x discard · F5 accept · F6 scripted · Esc back")
+        "space start/stop · x discard · y keep anyway · F5 accept · F6 scripted · Esc back")
 
 
 class DemoScreen(Screen):
@@ -49,6 +49,7 @@ class DemoScreen(Screen):
         Binding("g", "gripper", "Gripper"),
         Binding("space", "record", "Start/stop"),
         Binding("x", "discard", "Discard"),
+        Binding("y", "keep", "Keep anyway", show=False),
         Binding("f5", "accept", "Accept", priority=True),
         Binding("f6", "scripted", "Scripted demo", priority=True),
         Binding("escape", "back", "Back", priority=True),
@@ -109,7 +110,9 @@ class DemoScreen(Screen):
                 self.notify("wait: the assistant is busy", severity="warning")
                 return None
             try:
-                self.session = TeachSession(self.app.assistant, n=self.n)
+                task, roles = self._teaching_task()
+                self.session = TeachSession(self.app.assistant, n=self.n, task=task,
+                                            roles=roles)
             except Exception as exc:  # no workcell: say why, keep the screen
                 self.notify(f"cannot start teleop: {exc}", severity="error")
                 return None
@@ -220,13 +223,34 @@ class DemoScreen(Screen):
         try:
             if s.recording:
                 rec = s.stop()
-                self.note = f"kept demonstration {len(s.accepted)} ({rec.duration:.1f} s)"
+                if s.suspect is None:
+                    self.note = (f"kept demonstration {len(s.accepted)} ({rec.duration:.1f} s; "
+                                 f"checked: {s.last_check.reason})")
+                else:
+                    self.note = (f"not kept: {s.suspect[1].reason}. Press y to keep it anyway; "
+                                 "recording the next one discards it")
             else:
                 s.start()
                 self.note = "recording: guide the hand, space to stop"
         except Exception as exc:
             self.notify(str(exc), severity="error")
         self._redraw()
+
+    def action_keep(self) -> None:
+        if self.session is not None:
+            self.note = self.session.keep()
+            self._redraw()
+
+    def _teaching_task(self) -> tuple[str | None, dict[str, str]]:
+        """The task the demonstrations should show, from the request that opened this screen
+        (a person teaching by teleop grasps the ring for an insertion themselves)."""
+        if not self.missing or self.missing not in SCRIPTED_TASKS or not self.command:
+            return None, {}
+        try:
+            task, roles = self.app.assistant.scripted_roles(self.missing, self.command)
+        except Exception:  # the objects are not in the scene: check what can be checked
+            return None, {}
+        return ("pick_and_insert" if task == "insert" else task), roles
 
     def action_discard(self) -> None:
         if self.session is not None:

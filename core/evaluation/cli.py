@@ -11,7 +11,7 @@ from pathlib import Path
 
 __all__ = ["eval_main"]
 
-NAMES = ["object", "pose", "composition", "gap", "insert", "user", "paper"]
+NAMES = ["object", "pose", "composition", "gap", "insert", "user", "demos", "paper"]
 
 
 def _seeds(text: str) -> list[int]:
@@ -41,7 +41,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--trials", type=int, default=None,
                     help="suite size per base seed (object: trials over the 25 cells, default "
                          "25; pose and insert: configurations, 20 and 10; composition: cells, "
-                         "16; gap: requests, 40; user: scene seeds per skill and scene, 10); "
+                         "16; gap: requests, 40; user: scene seeds per skill and scene, 10; "
+                         "demos: configurations per demonstration count, 10); "
                          "with `paper` it applies to every suite")
     ap.add_argument("--out", default=None,
                     help="report directory (default docs/results for test, out/results-dev "

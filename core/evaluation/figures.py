@@ -11,8 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["compatibility_plot", "fused_trajectory_plot", "generalisation_curve", "object_heatmap",
-           "pose_scatter"]
+__all__ = ["compatibility_plot", "demo_curve", "fused_trajectory_plot", "generalisation_curve",
+           "object_heatmap", "pose_scatter"]
 
 DISTANCE_BINS = (0.0, 50.0, 100.0, 150.0, 200.0, 300.0, 1000.0)
 """Bins (mm) of the distance to the nearest demonstration in the generalisation curves."""
@@ -119,6 +119,32 @@ def generalisation_curve(series: dict[str, list[tuple[float, bool]]], path: str 
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Generalisation: success against distance to the demonstrations")
+    return _save(fig, path)
+
+
+def demo_curve(curve: dict[str, dict], path: str | Path) -> Path:
+    """Success (%) with its Wilson 95 % interval against the number of demonstrations.
+
+    ``curve`` maps the count (as a string) to ``{"successes", "trials", "ci95"}``.
+    """
+    ks = sorted(curve, key=int)
+    x = np.array([int(k) for k in ks])
+    y = np.array([curve[k]["rate"] if curve[k]["trials"] else np.nan for k in ks], float)
+    lo = np.array([curve[k]["ci95"][0] for k in ks], float)
+    hi = np.array([curve[k]["ci95"][1] for k in ks], float)
+    fig, ax = plt.subplots(figsize=(5.6, 4.0))
+    ax.errorbar(x, y, yerr=[y - lo, hi - y], marker="o", capsize=4, label="CLASP (simulation)")
+    for xi, k in zip(x, ks, strict=True):
+        ax.annotate(f"{curve[k]['successes']}/{curve[k]['trials']}", (xi, y[ks.index(k)]),
+                    textcoords="offset points", xytext=(6, -12), fontsize=8)
+    ax.plot([5], [0], "x", color="#d62728", ms=9, label="paper's VLA baseline (5 demos)")
+    ax.set_xticks(x)
+    ax.set_xlabel("demonstrations per skill")
+    ax.set_ylabel("success (%) with Wilson 95% interval")
+    ax.set_ylim(-5, 105)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title("Data efficiency: pick-and-pour, vision")
     return _save(fig, path)
 
 

@@ -148,6 +148,11 @@ def results_json(result: dict, meta: dict) -> dict:
     if "user" in s:
         out["user"] = {**_row(s, per, "user"), "cells": s["user"]["cells"],
                        "skills": s["user"]["skills"], "records": recs["user"]}
+    if "demo_curve" in s:
+        out["demo_curve"] = {k: {f: v[f] for f in ("successes", "trials", "rate", "ci95",
+                                                   "failures") if f in v}
+                             for k, v in s["demo_curve"].items()}
+        out["demo_curve_records"] = recs.get("demos", [])
     return out
 
 
@@ -220,6 +225,9 @@ def _figures(result: dict, doc: dict, name: str, fig_dir: Path) -> dict[str, Pat
     if series:
         figs["generalisation"] = figures.generalisation_curve(
             series, fig_dir / f"{name}_generalisation.png")
+    if "demo_curve" in s:
+        figs["demo_curve"] = figures.demo_curve(doc["demo_curve"],
+                                                fig_dir / f"{name}_demo_curve.png")
     return figs
 
 
@@ -299,6 +307,12 @@ def _markdown(doc: dict, meta: dict, figs: dict[str, Path], name: str) -> str:
             lines += ["", "Failures:", ""]
             lines += [f"- {r['group']} (scene seed {r['config']['scene_seed']}, base seed "
                       f"{r.get('base_seed')}): {r.get('reason', '')[:200]}" for r in fails]
+    if "demo_curve" in doc:
+        lines += ["", "## Data efficiency: the pose suite's pour from 2-5 demonstrations "
+                  "(vision, one camera)", "", "| demonstrations | success |", "|---|---|"]
+        lines += [f"| {k} | {_cell(v)} |" for k, v in doc["demo_curve"].items()]
+        lines += ["", "The paper claims skills from 2-5 demonstrations; its VLA baseline reached "
+                  "0% with 5."]
     extra = []
     for key, (base, title) in ABLATIONS.items():
         src = {"object_truth": ("object", "truth"), "composition_truth": ("composition", "truth"),

@@ -49,11 +49,13 @@ USER_SCENES = {"pick_and_place": ["tabletop", "pick_place"],
                "pick_and_pour": ["tabletop", "pick_pour"]}
 """The app's scenes that offer each seed skill's objects."""
 GAP_FILE = Path(__file__).with_name("gap_requests.yaml")
+DEMO_COUNTS = (2, 3, 4, 5)
+"""Demonstrations per skill in the data-efficiency curve (the paper claims 2-5)."""
 DEFAULT_TRIALS = {"object": 25, "pose": 20, "composition": 16, "gap": 40, "insert": 10,
-                  "user": 10}
+                  "user": 10, "demos": 10}
 """Default size per base seed (object: trials over the 25 cells; pose and insert:
 configurations, each run in every variant; composition: cells; gap: requests; user: scene seeds
-per skill and scene)."""
+per skill and scene; demos: configurations, each run with every demonstration count)."""
 ABLATION = "truth"
 """The perception of the ablation rows (simulator poses instead of vision)."""
 _HASHED = ("core/tpkmp", "core/robot", "core/objects", "core/assistant", "core/vlm",
@@ -95,6 +97,8 @@ class Context:
         The pose suite's pour pair, ``{"source", "target"}`` (default :data:`POUR`).
     ablation : bool
         Also run the truth-perception ablation rows.
+    curve : tuple of int
+        Demonstration counts of the data-efficiency suite (default :data:`DEMO_COUNTS`).
     trained : dict
         Job key -> result of :func:`core.evaluation.trials.train_skill`.
     """
@@ -106,6 +110,7 @@ class Context:
     style: str = "human"
     pour: dict = field(default_factory=lambda: dict(POUR))
     ablation: bool = True
+    curve: tuple = DEMO_COUNTS
     trained: dict = field(default_factory=dict)
     _reasoner: object = None
     _installed: set = field(default_factory=set)
@@ -144,16 +149,18 @@ class Context:
             self._reasoner = make_reasoner("embedded")
         return self._reasoner
 
-    def job(self, key: str, task: str, roles: dict, index: int) -> dict:
+    def job(self, key: str, task: str, roles: dict, index: int, n: int | None = None) -> dict:
         """A training job; its library directory is keyed by everything that decides the skill:
-        the task, objects, number and style of demonstrations, their seed and the code."""
+        the task, objects, number (default :attr:`demos`) and style of demonstrations, their
+        seed and the code."""
         if not self._hash:
             self._hash = code_hash()
         seed = self.draw(0, index)
-        ident = repr((task, sorted(roles.items()), self.demos, self.style, seed, self._hash))
+        n = self.demos if n is None else int(n)
+        ident = repr((task, sorted(roles.items()), n, self.style, seed, self._hash))
         digest = hashlib.sha256(ident.encode()).hexdigest()[:10]
         return {"key": key, "library": str(self.work / "train" / f"{key}-{digest}"),
-                "task": task, "roles": roles, "n": self.demos, "seed": seed, "name": key,
+                "task": task, "roles": roles, "n": n, "seed": seed, "name": key,
                 "style": self.style, "code": self._hash}
 
     def failed(self, *keys: str) -> str | None:
@@ -590,6 +597,54 @@ class UserSuite(Suite):
                          "cells": cells, "skills": per_skill}}
 
 
+class DemoCurveSuite(Suite):
+    """Data efficiency: the pose suite's pour learned from 2, 3, 4 and 5 demonstrations.
+
+    The demonstration sets are nested (demonstration ``i`` has the same seed in every set, so
+    the 3-demonstration skill saw the 2 of the smaller one and one more), and every set is tried
+    on the same configurations (vision, one camera; half of them at least 10 cm from every
+    demonstration of the largest set, hence of all).
+    """
+
+    name, index = "demos", 6
+
+    def _key(self, ctx: Context, n: int) -> str:
+        return _pour_key(ctx) if n == ctx.demos else f"{_pour_key(ctx)}_n{n}"
+
+    def jobs(self, ctx, n):
+        return {self._key(ctx, k): ctx.job(self._key(ctx, k), "pick_and_pour", dict(ctx.pour),
+                                           10, n=k) for k in ctx.curve}
+
+    def prepare(self, ctx, n):
+        largest = self._key(ctx, max(ctx.curve))
+        roles = ctx.trained[largest]["frames"] or ["source", "target"]
+        labels = [ctx.pour["source"], ctx.pour["target"]]
+        demos = {lb: ctx.demos_of(largest, r) if ctx.trained[largest]["name"] else []
+                 for r, lb in zip(roles, labels, strict=True)}
+        specs, decided = [], []
+        for c in range(n):
+            lay, reach = _layout(ctx, PoseSuite, c, demos, novel=c % 2 == 0, labels=labels)
+            seed = ctx.trial_seed(PoseSuite.index, c)
+            for k in ctx.curve:
+                key = self._key(ctx, k)
+                t = ctx.trained[key]
+                bindings = dict(zip(t["frames"] or roles, labels, strict=True))
+                spec = self.spec(ctx, len(specs) + len(decided), seed=seed, group=f"n{k}",
+                                 skill=t["name"], library=str(ctx.library_dir),
+                                 scene="pick_pour", scene_kwargs={**ctx.pour, **_pins(lay)},
+                                 bindings=bindings, reachable=reach,
+                                 config={"configuration": c, "demonstrations": k,
+                                         "novel": lay.novel, "layout": lay.config()})
+                why = ctx.failed(key)
+                (decided.append(self.unrun(spec, why)) if why else specs.append(spec))
+        return specs, decided, {}
+
+    def summarize(self, records, extra):
+        g = summarize(records)
+        counts = sorted({int(r["group"][1:]) for r in records} or DEMO_COUNTS)
+        return {"demo_curve": {str(k): g.get(f"n{k}", _empty()) for k in counts}}
+
+
 def _empty() -> dict:
     return {"successes": 0, "trials": 0, "rate": 0.0, "failures": {}}
 
@@ -635,7 +690,8 @@ def _observe_scene(name: str, seed: int | None = None):
 
 
 SUITES: dict[str, Suite] = {s.name: s for s in (ObjectSuite(), PoseSuite(), CompositionSuite(),
-                                                GapSuite(), InsertSuite(), UserSuite())}
+                                                GapSuite(), InsertSuite(), UserSuite(),
+                                                DemoCurveSuite())}
 """Suite name -> suite (``paper`` runs them all)."""
 
 
