@@ -198,8 +198,14 @@ def build_composed(skills: list[Skill], proposal: CompositionProposal, warps: li
                                                             strict=True)],
                     names=[p.role for p in proposal.parts], warps=warps, duration=duration)
     schema = composed_schema(proposal, [s.schema for s in skills], name)
+    parts = list(zip(skills, proposal.parts, strict=True))
+    yaws = {p.role: s.provenance["frame_yaw"][p.frame_role] for s, p in parts
+            if p.frame_role in (s.provenance.get("frame_yaw") or {})}
+    bearings = {p.role: s.provenance["frame_bearing"][p.frame_role] for s, p in parts
+                if p.frame_role in (s.provenance.get("frame_bearing") or {})}
     return Skill(schema.skill_name, model, schema, [], make_provenance(
-        scene="", demonstrator="composition", n_demos=0,
+        scene="", demonstrator="composition", n_demos=0, frame_yaw=yaws,
+        frame_bearing=bearings,
         frames=next(iter(conventions.values())),
         parents=[{"skill": p.skill, "frame": p.frame_role} for p in proposal.parts]))
 

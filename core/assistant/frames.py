@@ -27,7 +27,8 @@ from core.tpkmp.poses import quat_multiply, quat_to_matrix
 
 __all__ = ["ANCHORED", "CENTRE", "GRASP_REACH", "ROUND_YAW", "anchor_offset", "frame_of",
            "frames_for", "placements", "recording_frames", "skill_convention", "skill_frames",
-           "skill_recording_frames", "symmetry_yaws"]
+           "skill_recording_frames", "symmetry_yaws", "demonstrated_bearings",
+           "demonstrated_yaws", "skill_frame_choices"]
 
 ANCHORED = "anchored"
 CENTRE = "centre"
@@ -100,7 +101,7 @@ def _canonical(label: str, quaternion: np.ndarray) -> np.ndarray:
 
 
 def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
-             anchored: bool = False, held: str | None = None) -> Frame:
+             anchored: bool = False, held: str | None = None, turn: float = 0.0) -> Frame:
     """The frame of one object: its canonical orientation, origin at its box centre.
 
     Objects symmetric about z (cans, plate, apple, ring) get the identity orientation. For an
@@ -110,7 +111,9 @@ def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
     keeps the perceived orientation as it is (the paper's behaviour). ``anchored`` turns the
     frames of objects symmetric about z by :data:`ROUND_YAW` and moves the origin to the
     object's grasp anchor (:func:`anchor_offset`), or, with ``held`` (a label),
-    above its top to the height of that object's anchor when it stands there.
+    above its top to the height of that object's anchor when it stands there. ``turn`` (rad)
+    turns the frame of an object symmetric about z further about its axis (any turn is the
+    same object: the execution may choose one the arm reaches).
     """
     if isinstance(obj, DetectedObject):
         label, pos, quat = obj.label, obj.position, obj.quaternion
@@ -119,6 +122,8 @@ def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
     q = _canonical(label, np.asarray(quat, float))
     if anchored and _symmetric_about_z(label):
         q = _yaw_quat(ROUND_YAW)
+    if turn and _symmetric_about_z(label):
+        q = quat_multiply(_yaw_quat(turn), q)
     if reference_yaw is not None:
         best, best_d = q, np.inf
         for off in symmetry_yaws(label):
@@ -141,16 +146,100 @@ def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
 
 
 def _frames(lookup, bindings: dict[str, str], symmetric: bool, convention: str,
-            placed: dict[str, str] | None) -> dict[str, Frame]:
+            placed: dict[str, str] | None, references: dict[str, float] | None = None,
+            turns: dict[str, float] | None = None) -> dict[str, Frame]:
     if convention not in CONVENTIONS:
         raise ValueError(f"unknown frame convention {convention!r}; known: {CONVENTIONS}")
     anchored = convention == ANCHORED
     placed = placed or {}
-    ref = 0.0 if symmetric else None
     out = {}
     for role, label in bindings.items():
         held = bindings.get(placed[role]) if role in placed else None
-        out[role] = frame_of(lookup(role, label), ref, anchored=anchored, held=held)
+        ref = float((references or {}).get(role, 0.0)) if symmetric else None
+        out[role] = frame_of(lookup(role, label), ref, anchored=anchored, held=held,
+                             turn=float((turns or {}).get(role, 0.0)) if symmetric else 0.0)
+    return out
+
+
+ROUND_TURNS = 12
+"""Turns (evenly spaced) an object symmetric about z may take in :func:`skill_frame_choices`."""
+
+
+def _bearing(position) -> float:
+    return float(np.arctan2(position[1], position[0]))
+
+
+def skill_frame_choices(skill, observation: Observation, bindings: dict[str, str]
+                        ) -> list[dict[str, Frame]]:
+    """Every equivalent set of frames of ``skill`` for the bound objects, best guess first.
+
+    An object with a discrete symmetry about z (boxes, the station) offers each equivalent
+    orientation, the one nearest the demonstrated first (as :func:`skill_frames` gives it); an
+    object symmetric about z (cans, the plate, the apple, the ring) offers :data:`ROUND_TURNS`
+    turns, first the one that keeps the demonstrated approach as seen from the robot (the frame
+    turned by how far the object's bearing from the base differs from the demonstrations'
+    mean, ``skill.provenance["frame_bearing"]``), then the others by how far they turn from it.
+    The sets are ordered by the summed turn away from the first guesses.
+    """
+    import itertools
+
+    refs = dict(skill.provenance.get("frame_yaw") or {})
+    bearings = dict(skill.provenance.get("frame_bearing") or {})
+    options = []
+    for role, label in bindings.items():
+        m = _model(label)
+        if m is not None and m.symmetry in ("z", "full"):
+            det = observation.get(label)
+            pos = det.position if isinstance(det, DetectedObject) else det["position"]
+            first = _bearing(pos) - bearings[role] if role in bearings else 0.0
+            step = 2 * np.pi / ROUND_TURNS
+            turns = [first + k * step for k in range(ROUND_TURNS)]
+            options.append([(("turn", role, t), min(k, ROUND_TURNS - k) * step)
+                            for k, t in enumerate(turns)])
+        else:
+            base = refs.get(role, 0.0)
+            options.append([(("ref", role, base + off), abs(np.angle(np.exp(1j * off))))
+                            for off in symmetry_yaws(label)])
+    combos = sorted(itertools.product(*options), key=lambda c: sum(x[1] for x in c))
+    out = []
+    for combo in combos:
+        ref = {role: v for (kind, role, v), _ in combo if kind == "ref"}
+        turn = {role: v for (kind, role, v), _ in combo if kind == "turn"}
+        out.append(_frames(lambda role, label: observation.get(label), bindings, True,
+                           skill_convention(skill), placements(skill.schema),
+                           references=ref, turns=turn))
+    return out
+
+
+def demonstrated_bearings(frames: list[dict[str, Frame]], labels: dict[str, str]
+                          ) -> dict[str, float]:
+    """Per role whose object is symmetric about z, the circular mean bearing (rad) of its frame
+    origin from the robot base over the demonstrations."""
+    out = {}
+    for role, label in labels.items():
+        m = _model(label)
+        if m is None or m.symmetry not in ("z", "full") or not frames or role not in frames[0]:
+            continue
+        b = np.array([_bearing(f[role].position) for f in frames])
+        out[role] = float(np.arctan2(np.sin(b).mean(), np.cos(b).mean()))
+    return out
+
+
+def demonstrated_yaws(frames: list[dict[str, Frame]], labels: dict[str, str]) -> dict[str, float]:
+    """Per role, the mean yaw (rad) of its frame over the demonstrations, modulo the symmetry of
+    its object (for roles whose object has a discrete symmetry about z): the reference by which
+    a symmetric object's frame is chosen at execution (the equivalent orientation nearest the
+    demonstrated one, so a box turned by 130 degrees is approached from the end the
+    demonstrations used, not the other)."""
+    out = {}
+    for role, label in labels.items():
+        period = {"z2": np.pi, "z4": np.pi / 2}.get(getattr(_model(label), "symmetry", ""), 0.0)
+        if not period or not frames or role not in frames[0]:
+            continue
+        yaws = [2 * np.arctan2(f[role].quaternion[2], f[role].quaternion[3]) for f in frames]
+        k = 2 * np.pi / period  # average on the circle of the symmetry
+        mean = np.arctan2(np.mean(np.sin(k * np.array(yaws))), np.mean(np.cos(k * np.array(yaws))))
+        out[role] = float(mean / k)
     return out
 
 
@@ -190,6 +279,9 @@ def skill_recording_frames(skill, objects: list[dict], roles: dict[str, str],
 
 def skill_frames(skill, observation: Observation, bindings: dict[str, str],
                  symmetric: bool = True) -> dict[str, Frame]:
-    """The frames of ``skill`` for the bound objects, in the convention it was trained with."""
-    return frames_for(observation, bindings, symmetric, convention=skill_convention(skill),
-                      placements=placements(skill.schema))
+    """The frames of ``skill`` for the bound objects, in the convention it was trained with; a
+    symmetric object's frame takes the equivalent orientation nearest its demonstrated mean yaw
+    (``skill.provenance["frame_yaw"]``; 0 for skills saved without it)."""
+    return _frames(lambda role, label: observation.get(label), bindings, symmetric,
+                   skill_convention(skill), placements(skill.schema),
+                   references=skill.provenance.get("frame_yaw"))

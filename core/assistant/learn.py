@@ -6,7 +6,13 @@ import time
 from collections.abc import Callable
 
 from core.assistant.events import Event
-from core.assistant.frames import ANCHORED, placements, recording_frames
+from core.assistant.frames import (
+    ANCHORED,
+    demonstrated_bearings,
+    demonstrated_yaws,
+    placements,
+    recording_frames,
+)
 from core.perception.types import DetectedObject, Observation
 from core.robot.recording import Recording
 from core.tpkmp import TPKMP, Demonstration
@@ -65,6 +71,26 @@ def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str 
     return TPKMP.fit(demos, frames=list(schema.object_order), **{**LEARN_HYPER, **hyper})
 
 
+def frame_yaws(recordings: list[Recording], schema: SkillSchema,
+               convention: str = ANCHORED) -> dict[str, float]:
+    """The demonstrated mean yaw of each frame with a discrete symmetry (see
+    :func:`core.assistant.frames.demonstrated_yaws`), for the skill's provenance."""
+    labels = {role: schema.parameters[role].object for role in schema.object_order}
+    frames = [recording_frames(r.objects, labels, convention=convention,
+                               placements=placements(schema)) for r in recordings]
+    return demonstrated_yaws(frames, labels)
+
+
+def frame_bearings(recordings: list[Recording], schema: SkillSchema,
+                   convention: str = ANCHORED) -> dict[str, float]:
+    """The demonstrated mean bearing of each frame symmetric about z (see
+    :func:`core.assistant.frames.demonstrated_bearings`), for the skill's provenance."""
+    labels = {role: schema.parameters[role].object for role in schema.object_order}
+    frames = [recording_frames(r.objects, labels, convention=convention,
+                               placements=placements(schema)) for r in recordings]
+    return demonstrated_bearings(frames, labels)
+
+
 def learn_skill(
     recordings: list[Recording],
     library: SkillLibrary,
@@ -110,7 +136,9 @@ def learn_skill(
     skill = Skill(name, model, schema, list(recordings),
                   make_provenance(scene=scene or str(recordings[0].meta.get("scene", "")),
                                   demonstrator=demonstrator, n_demos=n,
-                                  hyperparameters=dict(hyper or {}), frames=ANCHORED))
+                                  hyperparameters=dict(hyper or {}), frames=ANCHORED,
+                                  frame_yaw=frame_yaws(recordings, schema),
+                                  frame_bearing=frame_bearings(recordings, schema)))
     library.add(skill, overwrite=True)
     emit(Event("skill_added", f"added **{name}** to the library: {schema.explanation}",
                {"skill": name, "schema": schema.to_dict()}))

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from core.assistant.frames import skill_frames
-from core.assistant.learn import MAX_DEMOS, fit_model
+from core.assistant.learn import MAX_DEMOS, fit_model, frame_bearings, frame_yaws
 from skill_library.skill import Skill
 
 __all__ = ["COMMANDS", "add_demonstration", "move_arm", "pin_via_point", "refine_command",
@@ -114,7 +114,9 @@ def add_demonstration(assistant, name: str, style: str | None = None) -> Skill |
         dropped = f", the oldest dropped (a skill keeps at most {MAX_DEMOS})"
     model = _refit(skill, recs, skill.provenance.get("via_points", []))
     return _save(assistant, skill, recs, model,
-                 f"retrained with one more demonstration ({len(recs)} in all{dropped})")
+                 f"retrained with one more demonstration ({len(recs)} in all{dropped})",
+                 frame_yaw=frame_yaws(recs, skill.schema),
+                 frame_bearing=frame_bearings(recs, skill.schema))
 
 
 def move_arm(assistant, target, seconds: float = 3.0) -> np.ndarray:

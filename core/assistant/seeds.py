@@ -1,10 +1,12 @@
 """Regenerate the shipped seed skills from scripted demonstrations.
 
     python -m core.assistant.seeds [--out skill_library/seeds] [--demos 4] [--seed 0]
+                                   [--style human|scripted]
 
-Each seed skill is learned exactly as a user's would be: the scripted demonstrator records the
-demonstrations (object poses randomised between them), the raw recordings are written first,
-then the embedded reasoner writes the schema and the TP-KMP is trained.
+Each seed skill is learned exactly as a user's would be: the demonstrator records human-style
+demonstrations (a person's variation; object poses randomised between them; each checked), the
+raw recordings are written first, then the embedded reasoner writes the schema and the TP-KMP
+is trained.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ SEEDS = {
 
 
 def make_seeds(out: Path = SEEDS_DIR, n_demos: int = 4, seed: int = 0,
-               only: list[str] | None = None) -> list[str]:
+               only: list[str] | None = None, style: str = "human") -> list[str]:
     """Record, learn and write the seed skills into ``out`` (one skill directory each)."""
     reasoner = make_reasoner("embedded")
     made = []
@@ -38,8 +40,8 @@ def make_seeds(out: Path = SEEDS_DIR, n_demos: int = 4, seed: int = 0,
         for name, (task, objects, base) in SEEDS.items():
             if only and name not in only:
                 continue
-            recs = demonstration_set(task, n=n_demos, seed=base + seed, **objects)
-            skill = learn_skill(recs, lib, reasoner, name_hint=name, scene=f"scripted:{task}")
+            recs = demonstration_set(task, n=n_demos, seed=base + seed, style=style, **objects)
+            skill = learn_skill(recs, lib, reasoner, name_hint=name, scene=f"{style}:{task}")
             target = Path(out) / name
             staging = Path(out) / f".{name}.new"
             shutil.rmtree(staging, ignore_errors=True)
@@ -57,8 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--demos", type=int, default=4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--style", choices=("human", "scripted"), default="human")
     args = ap.parse_args(argv)
-    for name in make_seeds(Path(args.out), args.demos, args.seed, args.only):
+    for name in make_seeds(Path(args.out), args.demos, args.seed, args.only, args.style):
         print(f"wrote seed skill {name} -> {Path(args.out) / name}")
     return 0
 

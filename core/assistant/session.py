@@ -414,11 +414,17 @@ class Assistant:
     def execute(self, skill: Skill, bindings: dict[str, str],
                 should_stop: Callable[[], bool] | None = None) -> dict:
         """Generate the trajectory for the current poses, run it, judge it by physics."""
+        from core.assistant.trajectory import plan_execution
         from core.robot.execute import execute_trajectory
 
         obs = self.last_observation or self.observe()
         world = self.ensure_world()
-        traj = self.trajectory(skill, bindings, obs)
+        self.progress("planning", "planning the motion (the arm's reach along the path)...",
+                      phase="start")
+        plan = plan_execution(skill, obs, bindings, world, symmetric=self.symmetric_frames)
+        self.progress("planning", "planned", phase="end", fraction=1.0,
+                      unreachable=int(plan.plan.unreachable.sum()), choices=plan.choices)
+        traj = plan.trajectory
         step = max(1, len(traj.position) // 100)
         self.emit("execution", f"executing **{skill.name}** ({traj.duration:.1f} s)",
                   skill=skill.name, phase="start", fraction=0.0, bindings=bindings,
@@ -437,9 +443,9 @@ class Assistant:
                           skill=skill.name, phase="progress", fraction=float(f),
                           remaining=left, tcp=np.round(tcp, 4).tolist())
 
-        result = execute_trajectory(world, traj.phase * traj.duration, traj.position,
-                                    traj.quaternion, traj.gripper, progress=progress,
-                                    should_stop=should_stop)
+        result = execute_trajectory(world, plan.time, traj.position, traj.quaternion,
+                                    traj.gripper, progress=progress, should_stop=should_stop,
+                                    postures=plan.postures)
         self.emit("execution", f"{skill.name} finished in {time.perf_counter() - t0:.1f} s "
                   f"wall ({result.reason})", skill=skill.name, phase="end", fraction=1.0,
                   ok=bool(result.ok), reason=result.reason)

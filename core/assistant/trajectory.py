@@ -17,6 +17,8 @@ the prediction along a minimum-jerk path in the same phase window.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from core.assistant.frames import skill_frames
@@ -24,7 +26,8 @@ from core.perception.types import Observation
 from core.tpkmp import Trajectory
 from core.tpkmp.poses import quat_exp, quat_log, quat_multiply
 
-__all__ = ["START_CERTAIN", "leave_from", "skill_trajectory"]
+__all__ = ["START_CERTAIN", "Execution", "bridge_loose", "leave_from", "plan_execution",
+           "skill_trajectory"]
 
 START_CERTAIN = 0.02
 """Position std (m, largest axis) of the fused prediction from which the demonstrations govern
@@ -76,6 +79,46 @@ def leave_from(traj: Trajectory, position, quaternion,
     return Trajectory(traj.phase, pos, quat, traj.gripper, traj.covariance, traj.duration)
 
 
+def bridge_loose(traj: Trajectory, level: float = START_CERTAIN) -> Trajectory:
+    """``traj`` with its horizontal path replaced, between two stretches the demonstrations
+    govern, by a minimum-jerk line from the end of the one to the start of the other.
+
+    Where every frame is loose (the arm carrying something from one object to the next), the
+    fused prediction blends poses that each frame learned for *its* place relative to the
+    others; beyond the demonstrated arrangement that blend can lie anywhere, out of the arm's
+    reach included (the pose suite's first dev run: 7 of 10 pours had unreachable transit
+    samples). What the demonstrations do agree on there is the height (every frame rests on the
+    same table), so the height profile is kept (shifted to meet the governed ends), the
+    horizontal path becomes the straight one, and the orientation turns along the shortest
+    rotation between the two ends. After the last governed stretch the hand keeps its
+    horizontal position (it moves away vertically). A trajectory governed throughout is returned
+    as it is.
+    """
+    sd = np.sqrt(np.diagonal(traj.covariance, axis1=1, axis2=2)[:, :3].max(axis=1))
+    certain = np.flatnonzero(sd <= level)
+    if certain.size == 0:
+        return traj
+    pos, quat = traj.position.copy(), traj.quaternion.copy()
+    gaps = np.flatnonzero(np.diff(certain) > 1)
+    for g in gaps:
+        a, b = int(certain[g]), int(certain[g + 1])
+        u = (np.arange(a, b + 1) - a) / (b - a)
+        m = 10 * u**3 - 15 * u**4 + 6 * u**5
+        z = traj.position[a:b + 1, 2]
+        pos[a:b + 1, :2] = pos[a, :2] + m[:, None] * (pos[b, :2] - pos[a, :2])
+        pos[a:b + 1, 2] = z + (1 - u) * (pos[a, 2] - z[0]) + u * (pos[b, 2] - z[-1])
+        qa, qb = quat[a], quat[b] if quat[a] @ quat[b] >= 0 else -quat[b]
+        rel = quat_log(quat_multiply(qb, qa * np.array([-1.0, -1.0, -1.0, 1.0]))[None])[0]
+        quat[a:b + 1] = quat_multiply(quat_exp(m[:, None] * rel[None]),
+                                      np.broadcast_to(qa, (b - a + 1, 4)))
+    last = int(certain[-1])
+    pos[last:, :2] = pos[last, :2]
+    for i in range(1, len(quat)):  # sign continuity after the splices
+        if quat[i] @ quat[i - 1] < 0:
+            quat[i] = -quat[i]
+    return Trajectory(traj.phase, pos, quat, traj.gripper, traj.covariance, traj.duration)
+
+
 def skill_trajectory(skill, observation: Observation, bindings: dict[str, str],
                      start: tuple[np.ndarray, np.ndarray] | None = None, *,
                      symmetric: bool = True, samples_per_second: float = 50.0) -> Trajectory:
@@ -102,5 +145,81 @@ def skill_trajectory(skill, observation: Observation, bindings: dict[str, str],
     """
     frames = skill_frames(skill, observation, bindings, symmetric=symmetric)
     T = max(100, int(skill.duration * samples_per_second))
-    traj = skill.model.predict(frames, np.linspace(0.0, 1.0, T))
+    traj = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
     return traj if start is None else leave_from(traj, *start)
+
+
+@dataclass
+class Execution:
+    """A trajectory ready to run: the prediction for the chosen frames, leaving from the arm's
+    pose, with the postures the arm can follow it in.
+
+    Attributes
+    ----------
+    trajectory : Trajectory
+    frames : dict of str to Frame
+        The frames it was predicted for.
+    plan : JointPlan
+        Postures along it (:func:`core.robot.plan.plan_joints`).
+    choices : int
+        How many equivalent frame sets were weighed (1: no symmetric object).
+    """
+
+    trajectory: Trajectory
+    frames: dict
+    plan: object
+    choices: int
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.trajectory.phase * self.trajectory.duration
+
+    @property
+    def postures(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.plan.time, self.plan.q
+
+
+SCREEN_SAMPLES = 16
+"""Path samples with which each equivalent frame set is screened for the arm's reach."""
+MAX_CHOICES = 24
+"""Most frame sets screened before the best so far is taken."""
+
+
+def plan_execution(skill, observation: Observation, bindings: dict[str, str], world, *,
+                   symmetric: bool = True, samples_per_second: float = 50.0) -> Execution:
+    """The trajectory of ``skill`` to run in ``world`` now, with its postures.
+
+    With ``symmetric``, the equivalent frame sets of the bound symmetric objects
+    (:func:`core.assistant.frames.skill_frame_choices`, best guess first) are screened in turn
+    for the arm's reach along the predicted path (:func:`core.robot.plan.plan_joints` at
+    :data:`SCREEN_SAMPLES` samples): the first the arm reaches everywhere runs (else the one
+    with the fewest unreachable samples, then the least joint travel). A box turned so that its
+    demonstrated end would need the wrist past its limits is taken by its other end, a can on
+    the far side is poured into from a side the arm reaches, as a person would.
+    """
+    from core.assistant.frames import skill_frame_choices
+    from core.robot.plan import plan_joints
+    from core.tpkmp.poses import quat_to_matrix
+
+    choices = (skill_frame_choices(skill, observation, bindings) if symmetric
+               else [skill_frames(skill, observation, bindings, symmetric=False)])
+    start = world.arm.tcp_pose()
+    q0 = np.asarray(world.arm.q[:7], float)
+    T = max(100, int(skill.duration * samples_per_second))
+    best = None
+    for frames in choices[:MAX_CHOICES]:
+        traj = leave_from(bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T))),
+                          *start)
+        if len(choices) == 1:
+            best = (traj, frames, None)
+            break
+        quick = plan_joints(traj.phase * traj.duration, traj.position,
+                            quat_to_matrix(traj.quaternion), q0, samples=SCREEN_SAMPLES)
+        if best is None or quick.cost() < best[2].cost() - 1e-9:
+            best = (traj, frames, quick)
+        if quick.feasible:
+            break
+    traj, frames, _ = best
+    plan = plan_joints(traj.phase * traj.duration, traj.position,
+                       quat_to_matrix(traj.quaternion), q0)
+    return Execution(traj, frames, plan, len(choices))

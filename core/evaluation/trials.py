@@ -146,9 +146,8 @@ def _flow(spec: dict) -> dict:
 
 
 def _execute(spec: dict) -> dict:
-    from core.assistant.frames import skill_frames
     from core.assistant.session import judge
-    from core.assistant.trajectory import skill_trajectory
+    from core.assistant.trajectory import plan_execution
     from core.robot.execute import execute_trajectory
     from core.robot.scenes import make_scene
     from core.robot.world import World
@@ -173,12 +172,15 @@ def _execute(spec: dict) -> dict:
                     "reason": f"not detected: {', '.join(lost)} (saw {', '.join(obs.labels())})"}
         truth_bindings, bindings = bindings, seen
         symmetric = bool(spec.get("symmetric", True))
-        frames = skill_frames(skill, obs, bindings, symmetric=symmetric)
+        plan = plan_execution(skill, obs, bindings, world, symmetric=symmetric)
         out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
-            f.quaternion[2], f.quaternion[3]))), 1) for role, f in frames.items()}
-        traj = skill_trajectory(skill, obs, bindings, world.arm.tcp_pose(), symmetric=symmetric)
-        res = execute_trajectory(world, traj.phase * traj.duration, traj.position,
-                                 traj.quaternion, traj.gripper)
+            f.quaternion[2], f.quaternion[3]))), 1) for role, f in plan.frames.items()}
+        out["plan"] = {"choices": plan.choices,
+                       "unreachable_samples": int(plan.plan.unreachable.sum()),
+                       "samples": len(plan.plan.unreachable)}
+        traj = plan.trajectory
+        res = execute_trajectory(world, plan.time, traj.position, traj.quaternion,
+                                 traj.gripper, postures=plan.postures)
         out["execution"] = {"ok": bool(res.ok), "reason": res.reason,
                             "tracking_error_max_mm": round(res.tracking_error_max * 1000, 1),
                             "max_contact_force": round(res.max_contact_force, 1),
@@ -244,12 +246,14 @@ def _train(job: dict, t0: float) -> dict:
 
 def _task_skill(lib, skill, recs, job: dict, source: str):
     """Retrain ``skill`` with the scripted task's own schema (the demonstrator knows its task)."""
-    from core.assistant.learn import fit_model
+    from core.assistant.learn import fit_model, frame_bearings, frame_yaws
     from core.vlm.writer import schema_for_action
     from skill_library.skill import Skill
 
     schema = schema_for_action(job["task"], list(job["roles"].values()), skill.name)
-    provenance = {**skill.provenance, "schema_source": source}
+    provenance = {**skill.provenance, "schema_source": source,
+                  "frame_yaw": frame_yaws(list(recs), schema),
+                  "frame_bearing": frame_bearings(list(recs), schema)}
     fixed = Skill(skill.name, fit_model(list(recs), schema), schema, list(recs), provenance)
     lib.add(fixed, overwrite=True)
     return fixed

@@ -196,7 +196,8 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
                        controller: CartesianImpedance | None = None,
                        max_speed: float | None = MAX_SPEED,
                        max_rate: float = MAX_RATE,
-                       override: bool = True) -> ExecutionResult:
+                       override: bool = True,
+                       postures: tuple[np.ndarray, np.ndarray] | None = None) -> ExecutionResult:
     """Follow a TCP trajectory with Cartesian impedance control.
 
     Parameters
@@ -228,6 +229,11 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     override : bool
         Slow the reference down online while a joint nears its speed limit
         (:func:`override_rate`); False follows the timing regardless.
+    postures : (array (K,), array (K, 7)), optional
+        Joint postures at times of the given trajectory (e.g. planned by
+        :func:`core.robot.plan.plan_joints`): the controller's null-space posture follows them
+        (interpolated) instead of staying at home, so the elbow goes the way the plan found
+        reachable.
 
     Returns
     -------
@@ -246,6 +252,7 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     bad = workspace_violation(position)
     if bad:
         return ExecutionResult(False, f"refused: {bad}")
+    given = time
     if max_speed is not None:
         time = speed_limited(time, position, quaternion, max_speed, max_rate)
     imp = controller or CartesianImpedance()
@@ -253,6 +260,12 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     world.controller = imp
     pos, rot, vel, omega, grip, n_app = _dense_reference(world, time, position, quaternion,
                                                          gripper, approach_speed)
+    posture = None
+    if postures is not None:  # onto the executed (speed-limited) clock, per 1 kHz step
+        pt, pq = postures
+        on_clock = np.interp(pt, given, time) - time[0]
+        tt = (np.arange(len(pos)) - n_app) * DT
+        posture = np.column_stack([np.interp(tt, on_clock, pq[:, j]) for j in range(7)])
     arm = world.arm
     n = len(pos)
     twist = np.hstack([vel, omega])
@@ -269,6 +282,8 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         imp.target_position = pos[k]
         imp.target_rotation = rot[k]
         imp.target_twist = rate * twist[k]
+        if posture is not None:
+            imp.posture = posture[k]
         g = grip[k]
         if last_grip is None or (g < 0.04) != (last_grip < 0.04) or abs(g - last_grip) > 1e-3:
             arm.set_gripper(g)

@@ -1,0 +1,105 @@
+"""Can the arm follow a TCP path, and with which elbow? Inverse kinematics along the path.
+
+A TP-KMP gives a Cartesian trajectory; a 7-DoF arm can follow it in many postures, or in none
+(a side grasp turned the wrong way can need a wrist beyond its limits). :func:`plan_joints`
+solves the inverse kinematics at samples of the path, each warm-started from the previous
+solution (so the posture changes continuously, as a person's second hand would guide the
+elbow), and reports where no posture within the limits reaches the pose. The evaluation of a
+trajectory before it runs (:func:`core.assistant.trajectory.plan_execution`) uses it to choose
+between equivalent frames of a symmetric object, and the executor's null-space posture follows
+the planned joints (:func:`core.robot.execute.execute_trajectory`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.robot.ik import POSITION_TOL, ROTATION_TOL, solve_ik
+from core.robot.model import PandaModel
+
+__all__ = ["SAMPLES", "JointPlan", "plan_joints"]
+
+SAMPLES = 48
+"""Path samples at which the inverse kinematics is solved."""
+REACH_TOL = (4 * POSITION_TOL, 4 * ROTATION_TOL)
+"""A sample counts as unreachable beyond this position (m) and rotation (rad) error of the best
+posture (looser than an IK solution: the impedance controller tolerates a few millimetres)."""
+
+
+@dataclass
+class JointPlan:
+    """Postures along a path.
+
+    Attributes
+    ----------
+    time : ndarray, shape (K,)
+        Times of the samples (s, the path's own).
+    q : ndarray, shape (K, 7)
+        The posture solved at each sample (the best found where none reaches).
+    unreachable : ndarray of bool, shape (K,)
+        No posture within the joint limits reaches the pose within :data:`REACH_TOL`.
+    travel : float
+        Summed absolute joint motion along the path (rad).
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    unreachable: np.ndarray
+    travel: float
+
+    @property
+    def feasible(self) -> bool:
+        return not bool(self.unreachable.any())
+
+    def cost(self) -> float:
+        """Unreachable samples first (each as a full turn of every joint), then joint travel."""
+        return float(self.unreachable.sum()) * 7 * 2 * np.pi + self.travel
+
+
+_MODEL: PandaModel | None = None
+
+
+def plan_joints(time, position, rotation, q0, samples: int = SAMPLES) -> JointPlan:
+    """Solve the inverse kinematics along a path, warm-started from ``q0``.
+
+    Parameters
+    ----------
+    time : array, shape (T,)
+    position : array, shape (T, 3)
+    rotation : array, shape (T, 3, 3)
+        TCP orientations.
+    q0 : array, shape (7,)
+        The arm's current posture (the first warm start).
+    samples : int
+        Number of path samples solved (evenly spaced in index).
+
+    Returns
+    -------
+    JointPlan
+    """
+    global _MODEL
+    if _MODEL is None:
+        _MODEL = PandaModel()
+    idx = np.unique(np.linspace(0, len(time) - 1, min(samples, len(time))).round().astype(int))
+    q = np.asarray(q0, float)[:7].copy()
+    qs, bad = [], []
+    for i in idx:
+        res = solve_ik(position[i], rotation[i], starts=[q], iterations=60)
+        if not res.ok:  # a jump to another posture may still reach it
+            alt = solve_ik(position[i], rotation[i], starts=[q, *_starts()], iterations=100)
+            if alt.ok or alt.position_error < res.position_error:
+                res = alt
+        qs.append(res.q)
+        bad.append(res.position_error > REACH_TOL[0] or res.rotation_error > REACH_TOL[1])
+        q = res.q
+    qs = np.array(qs)
+    travel = float(np.abs(np.diff(np.vstack([np.asarray(q0, float)[:7], qs]), axis=0)).sum())
+    return JointPlan(np.asarray(time, float)[idx], qs, np.array(bad), travel)
+
+
+def _starts():
+    from core.robot.ik import _STARTS
+
+    return _STARTS
