@@ -1,0 +1,115 @@
+"""From a skill's prediction to what runs: leaving from the arm's pose, bridging loose transits,
+equivalent frames of symmetric objects, the arm's reach along the path."""
+
+import numpy as np
+import pytest
+
+from core.assistant.trajectory import bridge_loose, leave_from
+from core.robot.arm import HOME
+from core.robot.plan import plan_joints
+from core.tpkmp import Trajectory
+from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix
+
+DOWN = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def _traj(sd_of_phase, n=101):
+    """A trajectory along x at 0.3 m height, pointing down, with position std ``sd(s)``."""
+    s = np.linspace(0.0, 1.0, n)
+    pos = np.column_stack([0.3 + 0.3 * s, 0.1 * np.sin(3 * s), 0.3 + 0.1 * np.sin(np.pi * s)])
+    turn = quat_exp(np.column_stack([np.zeros(n), np.zeros(n), 0.8 * s]))
+    quat = quat_multiply(turn, np.broadcast_to(DOWN, (n, 4)))
+    cov = np.zeros((n, 7, 7))
+    sd = np.array([sd_of_phase(x) for x in s])
+    cov[:, np.arange(6), np.arange(6)] = sd[:, None] ** 2
+    cov[:, 6, 6] = 1e-6
+    return Trajectory(s, pos, quat, np.full(n, 0.08), cov, 10.0)
+
+
+def test_the_motion_leaves_from_the_arm_and_joins_where_the_demonstrations_agree():
+    traj = _traj(lambda s: 0.1 if s < 0.2 else 0.005)
+    start_p = np.array([0.45, -0.1, 0.45])
+    start_q = quat_multiply(quat_exp(np.array([0.0, 0.0, -0.5])), DOWN)
+    out = leave_from(traj, start_p, start_q)
+    k = 20  # the first certain sample (s = 0.2)
+    np.testing.assert_allclose(out.position[0], start_p, atol=1e-12)
+    np.testing.assert_allclose(out.position[k:], traj.position[k:], atol=1e-12)
+    np.testing.assert_allclose(out.quaternion[k:], traj.quaternion[k:], atol=1e-12)
+    mid = out.position[k // 2]  # minimum jerk: half way at half the window
+    np.testing.assert_allclose(mid, 0.5 * (start_p + traj.position[k]), atol=1e-9)
+    angle = np.linalg.norm(quat_log(quat_multiply(out.quaternion[0],
+                                                  start_q * np.array([-1, -1, -1, 1]))))
+    assert angle < 1e-9
+
+
+def test_a_loose_transit_is_bridged_straight_keeping_its_height():
+    traj = _traj(lambda s: 0.003 if s <= 0.3 or 0.7 <= s <= 0.9 else 0.2)
+    out = bridge_loose(traj)
+    a, b = 30, 70
+    np.testing.assert_allclose(out.position[: a + 1], traj.position[: a + 1], atol=1e-12)
+    np.testing.assert_allclose(out.position[b:91], traj.position[b:91], atol=1e-12)
+    u = (np.arange(a, b + 1) - a) / (b - a)
+    m = 10 * u**3 - 15 * u**4 + 6 * u**5
+    line = traj.position[a, :2] + m[:, None] * (traj.position[b, :2] - traj.position[a, :2])
+    np.testing.assert_allclose(out.position[a:b + 1, :2], line, atol=1e-12)
+    # the height keeps the predicted bump (here the ends already meet it: unchanged)
+    np.testing.assert_allclose(out.position[a:b + 1, 2], traj.position[a:b + 1, 2], atol=1e-12)
+    # after the last governed sample the hand keeps its horizontal place
+    np.testing.assert_allclose(out.position[91:, :2] - traj.position[90, :2], 0.0, atol=1e-12)
+    dots = np.abs(np.sum(out.quaternion[1:] * out.quaternion[:-1], axis=1))
+    assert dots.min() > 0.99  # a smooth turn, no flips
+
+
+def test_a_path_governed_throughout_is_unchanged():
+    traj = _traj(lambda s: 0.004)
+    out = bridge_loose(traj)
+    np.testing.assert_array_equal(out.position, traj.position)
+
+
+def test_the_arm_reaches_a_path_in_front_of_it_but_not_beyond_its_reach():
+    n = 30
+    s = np.linspace(0, 1, n)
+    R = quat_to_matrix(np.broadcast_to(DOWN, (n, 4)))
+    near = np.column_stack([0.35 + 0.2 * s, -0.1 + 0.2 * s, np.full(n, 0.2)])
+    plan = plan_joints(s * 5, near, R, HOME, samples=12)
+    assert plan.feasible and plan.q.shape == (12, 7)
+    assert 0.0 < plan.travel < 7.0
+    far = near.copy()
+    far[:, 0] += 0.6  # 0.95-1.15 m ahead: beyond the Panda's reach
+    plan = plan_joints(s * 5, far, R, HOME, samples=12)
+    assert plan.unreachable.all() and plan.cost() > 12 * 7 * 2 * np.pi
+
+
+@pytest.mark.parametrize("label, count", [("cracker_box", 2), ("measurement_station", 4),
+                                          ("master_chef_can", 12)])
+def test_equivalent_frames_of_a_symmetric_object(label, count):
+    from core.assistant.frames import skill_frame_choices
+    from core.objects import model_for
+    from core.perception.types import DetectedObject, Observation
+    from skill_library.skill import Skill
+
+    class _Schema:  # only what the frames read of a schema
+        primitive_skills: list = []
+
+    yaw = 0.4
+    det = DetectedObject(label, [0.5, 0.2, model_for(label).size[2] / 2],
+                         [0, 0, np.sin(yaw / 2), np.cos(yaw / 2)], model_for(label).size, 1.0,
+                         "truth")
+    skill = Skill.__new__(Skill)
+    skill.provenance = {"frames": "anchored", "frame_yaw": {"object": -0.8},
+                        "frame_bearing": {"object": -0.3}}
+    skill.schema = _Schema()
+    choices = skill_frame_choices(skill, Observation([det]), {"object": label})
+    assert len(choices) == count
+    yaws = [2 * np.arctan2(c["object"].quaternion[2], c["object"].quaternion[3])
+            for c in choices]
+    if count == 12:  # the first keeps the demonstrated approach as seen from the base
+        bearing = np.arctan2(0.2, 0.5)
+        from core.assistant.frames import ROUND_YAW
+
+        expected = ROUND_YAW + bearing - (-0.3)
+        assert np.angle(np.exp(1j * (yaws[0] - expected))) == pytest.approx(0.0, abs=1e-9)
+    else:  # the first is the equivalent orientation nearest the demonstrated yaw
+        d = [abs(np.angle(np.exp(1j * (y + 0.8)))) for y in yaws]
+        assert d[0] == min(d)
+    assert len({round(float(np.angle(np.exp(1j * y))), 6) for y in yaws}) == count
