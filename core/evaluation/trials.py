@@ -107,8 +107,10 @@ def run_trial(spec: dict) -> dict:
 
 
 def _flow(spec: dict) -> dict:
-    """The Fig. 1 chat flow through :class:`core.assistant.session.Assistant`: ``spec["lines"]``
-    are typed in turn; the outcome is the physics verdict of the last ``outcome`` event."""
+    """A chat flow through :class:`core.assistant.session.Assistant`: ``spec["lines"]`` are
+    typed in turn (a "Shall I ...?" confirmation is answered "yes", as the user who typed the
+    command would, and counted); the outcome is the physics verdict of the last ``outcome``
+    event."""
     import tempfile
 
     from core.assistant.session import Assistant
@@ -118,11 +120,18 @@ def _flow(spec: dict) -> dict:
     assistant = Assistant(library=library, scene=spec["scene"], seed=spec["seed"],
                           perception=spec.get("perception", "vision"),
                           demo_seed=spec.get("demo_seed"))
-    events = []
+    events, confirmed = [], 0
     try:
         for line in spec["lines"]:
-            events += [{"line": line, "kind": e.kind, "message": e.message[:300]}
-                       for e in assistant.handle(line)]
+            got = assistant.handle(line)
+            # "Shall I ...?": the user who typed the command says yes (counted in the record)
+            while got and got[-1].kind == "clarify" and got[-1].data.get("confirm") \
+                    and confirmed < 5:
+                confirmed += 1
+                events += [{"line": line, "kind": e.kind, "message": e.message[:300]}
+                           for e in got]
+                line, got = "yes", assistant.handle("yes")
+            events += [{"line": line, "kind": e.kind, "message": e.message[:300]} for e in got]
     finally:
         assistant.close()
         if tmp is not None:
@@ -132,14 +141,13 @@ def _flow(spec: dict) -> dict:
     errors = [e["message"] for e in events if e["kind"] == "error"]
     reason = outcome.get("reason") or (f"error: {errors[0]}" if errors else "no execution")
     return {"success": bool(outcome.get("success", False)), "reason": reason,
-            "events": events, "decisions": decisions,
+            "events": events, "decisions": decisions, "confirmations": confirmed,
             "kinds": [e["kind"] for e in events]}
 
 
 def _execute(spec: dict) -> dict:
-    from core.assistant.frames import skill_frames
     from core.assistant.session import judge
-    from core.assistant.trajectory import skill_trajectory
+    from core.assistant.trajectory import plan_execution
     from core.robot.execute import execute_trajectory
     from core.robot.scenes import make_scene
     from core.robot.world import World
@@ -164,12 +172,15 @@ def _execute(spec: dict) -> dict:
                     "reason": f"not detected: {', '.join(lost)} (saw {', '.join(obs.labels())})"}
         truth_bindings, bindings = bindings, seen
         symmetric = bool(spec.get("symmetric", True))
-        frames = skill_frames(skill, obs, bindings, symmetric=symmetric)
+        plan = plan_execution(skill, obs, bindings, world, symmetric=symmetric)
         out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
-            f.quaternion[2], f.quaternion[3]))), 1) for role, f in frames.items()}
-        traj = skill_trajectory(skill, obs, bindings, world.arm.tcp_pose(), symmetric=symmetric)
-        res = execute_trajectory(world, traj.phase * traj.duration, traj.position,
-                                 traj.quaternion, traj.gripper)
+            f.quaternion[2], f.quaternion[3]))), 1) for role, f in plan.frames.items()}
+        out["plan"] = {"choices": plan.choices,
+                       "unreachable_samples": int(plan.plan.unreachable.sum()),
+                       "samples": len(plan.plan.unreachable)}
+        traj = plan.trajectory
+        res = execute_trajectory(world, plan.time, traj.position, traj.quaternion,
+                                 traj.gripper, postures=plan.postures)
         out["execution"] = {"ok": bool(res.ok), "reason": res.reason,
                             "tracking_error_max_mm": round(res.tracking_error_max * 1000, 1),
                             "max_contact_force": round(res.max_contact_force, 1),
@@ -218,9 +229,9 @@ def _train(job: dict, t0: float) -> dict:
         recs = skill.recordings
     else:
         recs = demonstration_set(job["task"], n=int(job["n"]), seed=int(job["seed"]),
-                                 **job["roles"])
+                                 style=job.get("style", "scripted"), **job["roles"])
         skill = learn_skill(recs, lib, make_reasoner("embedded"), name_hint=job["name"],
-                            scene=f"scripted:{job['task']}")
+                            scene=f"{job.get('style', 'scripted')}:{job['task']}")
     source = skill.provenance.get("schema_source", "reasoner")
     expected = len(job["roles"]) - (job["task"] in HELD_AT_START)  # a held object is no frame
     if len(skill.schema.object_order) < expected:
@@ -235,12 +246,14 @@ def _train(job: dict, t0: float) -> dict:
 
 def _task_skill(lib, skill, recs, job: dict, source: str):
     """Retrain ``skill`` with the scripted task's own schema (the demonstrator knows its task)."""
-    from core.assistant.learn import fit_model
+    from core.assistant.learn import fit_model, frame_bearings, frame_yaws
     from core.vlm.writer import schema_for_action
     from skill_library.skill import Skill
 
     schema = schema_for_action(job["task"], list(job["roles"].values()), skill.name)
-    provenance = {**skill.provenance, "schema_source": source}
+    provenance = {**skill.provenance, "schema_source": source,
+                  "frame_yaw": frame_yaws(list(recs), schema),
+                  "frame_bearing": frame_bearings(list(recs), schema)}
     fixed = Skill(skill.name, fit_model(list(recs), schema), schema, list(recs), provenance)
     lib.add(fixed, overwrite=True)
     return fixed
