@@ -914,7 +914,7 @@ def probe_library(work: Path) -> dict:
             "check": _clasp(["library", "check", "--library", str(root)], 60),
             "decide": _clasp(["decide", "pour the potted meat can into the cracker box",
                               "--scene", str(scene), "--library", str(root)], 120),
-            "run": _clasp(["run", str(script), "--library", str(root)], 180),
+            "run": _clasp(["run", str(script), "--library", str(root), "--json"], 180),
         }
         tb = [k for k, r in runs.items() if "Traceback" in r["err"] or "Traceback" in r["out"]]
         hang = [k for k, r in runs.items() if r["hang"]]
@@ -932,7 +932,7 @@ def probe_library(work: Path) -> dict:
         counts["library_down"] += down
         counts["broken_not_listed"] += not_listed
         counts["no_repair_hint"] += hint
-        counts["run_error_events"] += 0 if layout else runs["run"]["out"].count("[error]")
+        counts["run_error_events"] += 0 if layout else runs["run"]["out"].count('"event": "error"')
         details[name] = {"tracebacks": tb, "hangs": hang, "down": down,
                          "seconds": {k: r.get("seconds") for k, r in runs.items()},
                          "list": (runs["list"]["out"] + runs["list"]["err"])[-400:],

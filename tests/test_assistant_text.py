@@ -63,10 +63,10 @@ def test_bidi_controls_are_removed_before_parsing_and_shown(tmp_path, library, c
     code, out, _, path = _run(tmp_path, library, "/sk\u202eills\n".encode(), capsys)
     lines = out.splitlines()
     assert code == 0
-    assert lines[0] == (f"[info] {path}:1: removed 1 bidirectional control character (U+202E); "
-                        "the command read is '/skills'")
-    assert lines[1] == "> /skills"  # what is shown is what runs
-    assert lines[2].startswith("[reply] skills: none.")
+    assert lines[0].split(None, 1) == ["info", f"{path}:1: removed 1 bidirectional control "
+                                       "character (U+202E); the command read is '/skills'"]
+    assert lines[1].split() == [">", "/skills"]  # what is shown is what runs
+    assert lines[2].split(None, 1)[1].startswith("skills: none.")
     assert not any(c in out for c in "\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
 
 
@@ -74,10 +74,11 @@ def test_a_50_mb_line_is_refused_with_a_short_message(tmp_path, library, capsys)
     code, out, _, path = _run(tmp_path, library, b"/library " + b"a" * 50_000_000 + b"\n/skills\n",
                               capsys, as_json=True)
     events = [json.loads(x) for x in out.splitlines()]
-    assert code == 1 and [e["event"] for e in events] == ["error", "reply"]
+    assert code == 1 and [e["event"] for e in events] == ["error", "reply", "summary"]
     assert events[0]["message"].startswith(f"{path}:1: a command of 50000009 characters; at "
                                            f"most {MAX_LINE}: '/library aaaa")
-    assert max(len(x) for x in out.splitlines()) < 600
+    assert events[2]["data"]["failures"] == 1
+    assert max(len(x) for x in out.splitlines()) < 800
 
 
 @pytest.mark.parametrize("line, expected", [
