@@ -90,3 +90,23 @@ def test_placements_come_from_the_schema_and_old_skills_keep_centre_frames():
     assert new["place_target"].position[2] == pytest.approx(0.024 + 0.0375)  # apple on plate
     with pytest.raises(ValueError, match="unknown frame convention"):
         frames_for(obs, bindings, convention="corner")
+
+
+def test_a_place_frame_takes_the_held_objects_rim_anchor_turned_with_it():
+    """A can held by its rim is placed with its centre over the target: the place frame's origin
+    is where the rim anchor is then (the held-anchor convention), turned as the can's frame."""
+    from core.assistant.frames import anchor_offset, frame_of
+    from core.objects import model_for
+    from core.tpkmp import Frame
+
+    plate = {"label": "plate", "position": [0.5, 0.1, 0.012], "quaternion": [0, 0, 0, 1]}
+    a = anchor_offset("master_chef_can")
+    assert a[0] > 0.04 and a[1] == 0.0  # the rim, 49 mm out
+    turned = Frame([0.4, -0.2, 0.07], [0, 0, np.sin(0.6 / 2), np.cos(0.6 / 2)])
+    f = frame_of(plate, 0.0, anchored=True, held="master_chef_can",
+                 held_rotation=turned.rotation)
+    plain = frame_of(plate, 0.0, anchored=True, held="master_chef_can")
+    dz = (model_for("plate").size[2] + model_for("master_chef_can").size[2]) / 2 + a[2]
+    np.testing.assert_allclose(plain.position, [0.5, 0.1, 0.012 + dz], atol=1e-12)
+    np.testing.assert_allclose(f.position - plain.position,
+                               turned.rotation @ np.array([a[0], 0.0, 0.0]), atol=1e-12)

@@ -89,7 +89,7 @@ def test_equivalent_frames_of_a_symmetric_object(label, count):
     from skill_library.skill import Skill
 
     class _Schema:  # only what the frames read of a schema
-        primitive_skills: list = []
+        primitive_skills = ()
 
     yaw = 0.4
     det = DetectedObject(label, [0.5, 0.2, model_for(label).size[2] / 2],

@@ -12,8 +12,11 @@ of different sizes. Skills learned now use the ``anchored`` convention:
   own frame will be when it rests upright on the target's top, so a place learned with a 16 mm
   ring releases a 210 mm box at the box's height, not the ring's.
 
-Skills saved before this convention (no ``frames`` entry in their provenance) keep the
-``centre`` convention (every origin at the box centre) they were trained with.
+Skills learned now use the ``held-anchor`` refinement of it (:data:`HELD_ANCHOR`): the place
+frame also takes the held object's horizontal anchor offset (a can held by its rim is placed
+with its centre, not its rim, over the target; a place learned with it then releases an apple
+centred). Skills saved before keep ``anchored``; those with no ``frames`` entry in their
+provenance keep the ``centre`` convention (every origin at the box centre).
 """
 
 from __future__ import annotations
@@ -25,14 +28,18 @@ from core.perception.types import DetectedObject, Observation
 from core.tpkmp import Frame
 from core.tpkmp.poses import quat_multiply, quat_to_matrix
 
-__all__ = ["ANCHORED", "CENTRE", "GRASP_REACH", "ROUND_YAW", "anchor_offset", "frame_of",
+__all__ = ["ANCHORED", "CENTRE", "GRASP_REACH", "HELD_ANCHOR", "ROUND_YAW", "anchor_offset",
+           "frame_of",
            "frames_for", "placements", "recording_frames", "skill_convention", "skill_frames",
            "skill_recording_frames", "symmetry_yaws", "demonstrated_bearings",
            "demonstrated_yaws", "skill_frame_choices"]
 
 ANCHORED = "anchored"
+HELD_ANCHOR = "held-anchor"
+"""The ``anchored`` convention with the place frame at the held object's whole grasp anchor:
+also its horizontal offset (a can held by its rim), turned as that object's own frame is."""
 CENTRE = "centre"
-CONVENTIONS = (ANCHORED, CENTRE)
+CONVENTIONS = (HELD_ANCHOR, ANCHORED, CENTRE)
 ROUND_YAW = -np.pi / 2
 """Yaw (rad) of the anchored frame of an object symmetric about z: its x axis along the world -y
 axis, across the fingers at the home pose. A box's grasp closes across its x axis with the hand
@@ -101,7 +108,8 @@ def _canonical(label: str, quaternion: np.ndarray) -> np.ndarray:
 
 
 def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
-             anchored: bool = False, held: str | None = None, turn: float = 0.0) -> Frame:
+             anchored: bool = False, held: str | None = None, turn: float = 0.0,
+             held_rotation: np.ndarray | None = None) -> Frame:
     """The frame of one object: its canonical orientation, origin at its box centre.
 
     Objects symmetric about z (cans, plate, apple, ring) get the identity orientation. For an
@@ -113,7 +121,9 @@ def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
     object's grasp anchor (:func:`anchor_offset`), or, with ``held`` (a label),
     above its top to the height of that object's anchor when it stands there. ``turn`` (rad)
     turns the frame of an object symmetric about z further about its axis (any turn is the
-    same object: the execution may choose one the arm reaches).
+    same object: the execution may choose one the arm reaches). ``held_rotation`` (3, 3), the
+    held object's own frame, adds its anchor's horizontal offset too (turned with it): the
+    origin is then where that anchor is when the held object stands centred on this one.
     """
     if isinstance(obj, DetectedObject):
         label, pos, quat = obj.label, obj.position, obj.quaternion
@@ -140,7 +150,11 @@ def frame_of(obj: DetectedObject | dict, reference_yaw: float | None = 0.0, *,
             local = anchor_offset(label)
         else:  # where the held object's anchor is when it stands on this object's top
             dz = ((_height(label) or 0.0) + (_height(held) or 0.0)) / 2
-            local = np.array([0.0, 0.0, dz + anchor_offset(held)[2]])
+            a = anchor_offset(held)
+            local = np.array([0.0, 0.0, dz + a[2]])
+            if held_rotation is not None:  # the anchor's horizontal offset, in this frame
+                side = np.asarray(held_rotation, float) @ np.array([a[0], a[1], 0.0])
+                local[:2] += (quat_to_matrix(q).T @ side)[:2]
         origin = origin + quat_to_matrix(q) @ local
     return Frame(origin, q)
 
@@ -150,15 +164,22 @@ def _frames(lookup, bindings: dict[str, str], symmetric: bool, convention: str,
             turns: dict[str, float] | None = None) -> dict[str, Frame]:
     if convention not in CONVENTIONS:
         raise ValueError(f"unknown frame convention {convention!r}; known: {CONVENTIONS}")
-    anchored = convention == ANCHORED
+    anchored = convention in (ANCHORED, HELD_ANCHOR)
     placed = placed or {}
     out = {}
-    for role, label in bindings.items():
+    # the held objects' frames first: a place frame may take its anchor's turn from them
+    order = sorted(bindings, key=lambda r: r in placed)
+    for role in order:
+        label = bindings[role]
         held = bindings.get(placed[role]) if role in placed else None
         ref = float((references or {}).get(role, 0.0)) if symmetric else None
+        held_rot = None
+        if held is not None and convention == HELD_ANCHOR and placed[role] in out:
+            held_rot = out[placed[role]].rotation
         out[role] = frame_of(lookup(role, label), ref, anchored=anchored, held=held,
-                             turn=float((turns or {}).get(role, 0.0)) if symmetric else 0.0)
-    return out
+                             turn=float((turns or {}).get(role, 0.0)) if symmetric else 0.0,
+                             held_rotation=held_rot)
+    return {role: out[role] for role in bindings}
 
 
 ROUND_TURNS = 12

@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 from core.assistant.events import Event
 from core.assistant.frames import (
-    ANCHORED,
+    HELD_ANCHOR,
     demonstrated_bearings,
     demonstrated_yaws,
     placements,
@@ -53,7 +53,7 @@ LEARN_HYPER = {"extrapolation": True}
 extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`)."""
 
 
-def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = ANCHORED,
+def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = HELD_ANCHOR,
               **hyper) -> TPKMP:
     """Train the TP-KMP of ``schema``'s frames (roles bound to its default objects), the frames
     built in ``convention`` (see :mod:`core.assistant.frames`); ``hyper`` overrides
@@ -72,7 +72,7 @@ def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str 
 
 
 def frame_yaws(recordings: list[Recording], schema: SkillSchema,
-               convention: str = ANCHORED) -> dict[str, float]:
+               convention: str = HELD_ANCHOR) -> dict[str, float]:
     """The demonstrated mean yaw of each frame with a discrete symmetry (see
     :func:`core.assistant.frames.demonstrated_yaws`), for the skill's provenance."""
     labels = {role: schema.parameters[role].object for role in schema.object_order}
@@ -82,7 +82,7 @@ def frame_yaws(recordings: list[Recording], schema: SkillSchema,
 
 
 def frame_bearings(recordings: list[Recording], schema: SkillSchema,
-                   convention: str = ANCHORED) -> dict[str, float]:
+                   convention: str = HELD_ANCHOR) -> dict[str, float]:
     """The demonstrated mean bearing of each frame symmetric about z (see
     :func:`core.assistant.frames.demonstrated_bearings`), for the skill's provenance."""
     labels = {role: schema.parameters[role].object for role in schema.object_order}
@@ -136,7 +136,7 @@ def learn_skill(
     skill = Skill(name, model, schema, list(recordings),
                   make_provenance(scene=scene or str(recordings[0].meta.get("scene", "")),
                                   demonstrator=demonstrator, n_demos=n,
-                                  hyperparameters=dict(hyper or {}), frames=ANCHORED,
+                                  hyperparameters=dict(hyper or {}), frames=HELD_ANCHOR,
                                   frame_yaw=frame_yaws(recordings, schema),
                                   frame_bearing=frame_bearings(recordings, schema)))
     library.add(skill, overwrite=True)
