@@ -402,6 +402,35 @@ class SkillLibrary:
         self._cache.pop(old, None)
         return target
 
+    def versions(self, name: str) -> list[Path]:
+        """The earlier versions of skill ``name`` kept in the trash (each replaced by a newer
+        one), oldest first."""
+        pattern = re.compile(rf"{re.escape(name)}-(\d{{8}}T\d{{6}}Z)-replaced(?:-(\d+))?")
+        found = []
+        if self.trash_dir.is_dir():
+            for p in self.trash_dir.iterdir():
+                m = pattern.fullmatch(p.name)
+                if m and p.is_dir() and not p.is_symlink():
+                    found.append(((m.group(1), int(m.group(2) or 1)), p))
+        return [p for _, p in sorted(found)]
+
+    def restore(self, name: str) -> Skill:
+        """Undo the last change of skill ``name``: its previous version (the newest in
+        :meth:`versions`) comes back, the current one goes to the trash (tagged ``undone``).
+        Each move is one rename; the previous version is validated before anything moves."""
+        earlier = self.versions(name)
+        if not earlier:
+            raise LibraryError(self.path(name) / SKILL_FILE, "(version)",
+                               f"no earlier version of {name!r} to go back to")
+        previous = earlier[-1]
+        load_skill_dir(previous, name)  # complete and valid, or nothing moves
+        current = self.path(name)
+        if current.exists():
+            os.replace(current, self._trash_path(name, "undone"))
+        os.replace(previous, current)
+        self._cache.pop(name, None)
+        return self.load(name)
+
     def _trash_path(self, name: str, tag: str = "") -> Path:
         self.trash_dir.mkdir(exist_ok=True)
         stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")

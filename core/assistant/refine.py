@@ -31,6 +31,10 @@ __all__ = ["COMMANDS", "add_demonstration", "move_arm", "pin_via_point", "refine
            "skill_task"]
 
 COMMANDS = ("demo", "move", "via", "undo")
+VIA_STD = (1e-4, 1e-3, 1e-3)
+"""Std of a user's via-point: position (m), orientation (rad), gripper. A pin must hold where
+the demonstrations are certain too: at 1 mm the nearby reference points of a confident phase
+(the lift after a grasp, 3 mm) outweighed it and the pose missed by 5 cm."""
 USAGE = {"demo": "/demo add SKILL", "move": "/move X Y Z (metres, the TCP's target)",
          "via": "/via SKILL PHASE (phase in [0, 1]; the arm's current pose)",
          "undo": "/undo SKILL"}
@@ -76,7 +80,7 @@ def _apply_via(model, v: dict):
     frames = {r: Frame(np.asarray(f[0], float), np.asarray(f[1], float))
               for r, f in v["frames"].items()}
     return model.with_via_point(frames, float(v["phase"]), np.asarray(v["position"], float),
-                                np.asarray(v["quaternion"], float))
+                                np.asarray(v["quaternion"], float), std=VIA_STD)
 
 
 def add_demonstration(assistant, name: str, style: str | None = None) -> Skill | None:
