@@ -686,7 +686,8 @@ class SkillLibrary:
             raise LibraryError(self.path(name) / SKILL_FILE, "(version)",
                                f"no earlier version of {name!r} to go back to")
         previous = earlier[-1]
-        load_skill_dir(previous, name)  # complete and valid, or nothing moves
+        self._writable(self.path(name), self.trash_dir)
+        load_skill_dir(previous, name, confine=True)  # complete and valid, or nothing moves
         current = self.path(name)
         if current.exists():
             os.replace(current, self._trash_path(name, "undone"))
