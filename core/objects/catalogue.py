@@ -50,6 +50,12 @@ class ObjectModel:
         Shape-specific extra dimensions (wall thickness, inner radius, shaft radius, ...), metres.
     container : bool
         Open at the top; can hold particles (pour source or target).
+    graspable : bool
+        The two-finger gripper can take it.
+    texture : str
+        Kind of procedural surface the renderer paints and the perception classifier is trained
+        on (``print``, ``mottled``, ``glaze``, ``brushed``, ``painted``, ``plain``; see
+        :mod:`core.objects.appearance`).
     """
 
     label: str
@@ -61,6 +67,7 @@ class ObjectModel:
     params: dict = field(default_factory=dict)
     container: bool = False
     graspable: bool = True
+    texture: str = "plain"
 
     @property
     def height(self) -> float:
@@ -71,29 +78,29 @@ OBJECTS: dict[str, ObjectModel] = {
     m.label: m
     for m in [
         ObjectModel("apple", "sphere", (0.075, 0.075, 0.075), 0.068, (0.80, 0.08, 0.08, 1),
-                    symmetry="full"),
+                    symmetry="full", texture="mottled"),
         ObjectModel("plate", "cylinder", (0.258, 0.258, 0.024), 0.279, (0.92, 0.92, 0.88, 1),
-                    symmetry="z", graspable=False),
+                    symmetry="z", graspable=False, texture="glaze"),
         ObjectModel("potted_meat_can", "open_box", (0.050, 0.097, 0.082), 0.120,
                     (0.10, 0.30, 0.85, 1), symmetry="z2", params={"wall": 0.004},
-                    container=True),
+                    container=True, texture="print"),
         ObjectModel("cracker_box", "open_box", (0.060, 0.158, 0.210), 0.180,
                     (0.95, 0.75, 0.10, 1), symmetry="z2", params={"wall": 0.004},
-                    container=True),
+                    container=True, texture="print"),
         ObjectModel("master_chef_can", "open_cylinder", (0.102, 0.102, 0.139), 0.150,
                     (0.00, 0.60, 0.60, 1), symmetry="z", params={"wall": 0.004},
-                    container=True),
+                    container=True, texture="print"),
         ObjectModel("bearing_ring", "ring", (0.056, 0.056, 0.016), 0.090,
                     (0.62, 0.62, 0.68, 1), symmetry="z",
-                    params={"inner_radius": 0.0155, "outer_radius": 0.028}),
+                    params={"inner_radius": 0.0155, "outer_radius": 0.028}, texture="brushed"),
         ObjectModel("ring_box", "open_box", (0.090, 0.090, 0.030), 0.150,
                     (0.50, 0.20, 0.60, 1), symmetry="z4", params={"wall": 0.005},
-                    container=True, graspable=False),
+                    container=True, graspable=False, texture="print"),
         ObjectModel("measurement_station", "station", (0.140, 0.140, 0.110), 2.0,
                     (0.15, 0.45, 0.20, 1), symmetry="z4",
                     params={"base_height": 0.040, "shaft_radius": 0.0145,
                             "shaft_height": 0.070, "shaft_rgba": (0.75, 0.75, 0.78, 1)},
-                    graspable=False),
+                    graspable=False, texture="painted"),
     ]
 }
 

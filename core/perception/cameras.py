@@ -164,15 +164,28 @@ class Camera:
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)
         buf = np.asarray(depth, dtype=np.float64).reshape(self.height, self.width)
         metres = depth_buffer_to_metres(buf, self.near, self.far)
-        rgb = np.ascontiguousarray(rgba[:, :, :3])
+        return self.sense(np.ascontiguousarray(rgba[:, :, :3]), metres, rng)
+
+    def sense(self, rgb: np.ndarray, depth: np.ndarray,
+              rng: np.random.Generator | None = None) -> RGBDImage:
+        """A frame of this camera from a rendered image, with the camera's own noise added.
+
+        Parameters
+        ----------
+        rgb : ndarray, shape (H, W, 3), uint8
+        depth : ndarray, shape (H, W)
+            Metric depth (m), ``far`` where nothing was hit.
+        rng : numpy Generator, optional
+            Draws the noise (default: seeded 0, so a frame is reproducible).
+        """
         if self.depth_noise > 0 or self.rgb_noise > 0:
             rng = rng or np.random.default_rng(0)
-            hit = metres < 0.99 * self.far
-            metres = np.where(hit, metres + rng.normal(0.0, self.depth_noise, metres.shape)
-                              * metres**2, metres)
+            hit = depth < 0.99 * self.far
+            depth = np.where(hit, depth + rng.normal(0.0, self.depth_noise, depth.shape)
+                             * depth**2, depth)
             noisy = rgb + rng.normal(0.0, self.rgb_noise, rgb.shape)
             rgb = np.clip(np.round(noisy), 0, 255).astype(np.uint8)
-        return RGBDImage(rgb=rgb, depth=metres, camera=self)
+        return RGBDImage(rgb=rgb, depth=depth, camera=self)
 
 
 def back_project(

@@ -1,6 +1,12 @@
-"""Model-based pose fitting of upright objects: initial guess, 4-DoF ICP, projective verification.
+"""Model-based 6-DoF pose fitting over an object's resting poses, and projective verification.
 
-The pose model is position plus yaw (objects rest upright): ``p_world = Rz(yaw) @ m + t``.
+An object on the table rests in one of its resting poses (:func:`core.objects.poses.
+resting_poses`: upright, upside down, on a face, on its side), turned about the vertical:
+``p_world = Rz(yaw) @ R_rest @ m + t``. For each resting pose whose height fits the observed
+points, and each yaw the footprint suggests, a short ICP refines ``(yaw, t)``; the hypotheses are
+ranked by how well the measured depth confirms them (:func:`verify`), and the best ones are
+refined to convergence.
+
 ICP minimises point-to-plane distances from the observed points to the camera-facing part of the
 object's sampled surface (so an observed outer wall never pairs with the inner wall behind it);
 the verification projects the fitted model into every camera and compares it with the measured
@@ -17,21 +23,68 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from core.objects import model_for
+from core.objects.poses import RestingPose, resting_poses
 from core.perception.cameras import Camera
 from core.perception.models import point_model
 
-__all__ = ["Fit", "Support", "canonical_yaw", "fit_pose", "rot_z", "verify"]
+__all__ = ["Fit", "Support", "canonical_quaternion", "canonical_yaw", "fit_pose", "quat_to_rot",
+           "rot_to_quat", "rot_z", "rotation_of", "verify"]
 
-MAX_POINTS = 700
-"""Observed points used by ICP per camera (random subsample)."""
+MAX_POINTS = 500
+"""Observed points used by the final ICP per camera (random subsample)."""
+COARSE_POINTS = 200
+"""Observed points per camera for screening the hypotheses."""
 DEPTH_TOL = 0.008
-"""Depth agreement for a model point to count as supported (m)."""
+"""Depth agreement for a model point to count as supported (m, at 1 m; grows with depth)."""
+HEIGHT_TOL = 0.015
+"""A resting pose is tried when the points' vertical extent is at most its height plus this, and
+their top at least its height minus 2x this above the table (m)."""
 
 
 def rot_z(yaw: float) -> np.ndarray:
     """Rotation about z, shape (3, 3)."""
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def quat_to_rot(q) -> np.ndarray:
+    """``[x, y, z, w]`` -> rotation matrix (3, 3)."""
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) -> unit quaternion ``[x, y, z, w]`` with ``w >= 0``."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
+                      (R[1, 0] - R[0, 1]) / s, 0.25 * s])
+    else:
+        i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-12))
+        q = np.zeros(4)
+        q[i] = 0.25 * s
+        q[j] = (R[j, i] + R[i, j]) / s
+        q[k] = (R[k, i] + R[i, k]) / s
+        q[3] = (R[k, j] - R[j, k]) / s
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0 else -q
+
+
+def rotation_of(orientation) -> np.ndarray:
+    """A rotation (3, 3) from a yaw (float), a quaternion (4,) or a rotation matrix (3, 3)."""
+    a = np.asarray(orientation, dtype=float)
+    if a.ndim == 0:
+        return rot_z(float(a))
+    if a.shape == (4,):
+        return quat_to_rot(a)
+    return a.reshape(3, 3)
 
 
 def canonical_yaw(yaw: float, symmetry: str) -> float:
@@ -42,6 +95,36 @@ def canonical_yaw(yaw: float, symmetry: str) -> float:
     return float(np.mod(yaw, period))
 
 
+def canonical_quaternion(quaternion, symmetry: str) -> np.ndarray:
+    """Reduce an orientation to its symmetry class's representative, shape (4,) -> (4,).
+
+    The orientation is split into a swing (the smallest rotation taking the world z axis to the
+    object's z axis) and a twist about the object's z axis; the twist angle is brought into
+    [0, pi) for ``z2``, [0, pi/2) for ``z4`` and to 0 for ``z``, so tilts and lying poses are
+    kept. Upright, this is the yaw reduced modulo the symmetry. ``full`` (a sphere) gives the
+    identity.
+    """
+    q = np.asarray(quaternion, dtype=float)
+    q = q / np.linalg.norm(q)
+    if symmetry == "none":
+        return q
+    if symmetry == "full":
+        return np.array([0.0, 0.0, 0.0, 1.0])
+    R = quat_to_rot(q)
+    axis = R[:, 2]
+    ez = np.array([0.0, 0.0, 1.0])
+    v = np.cross(ez, axis)
+    s, c = float(np.linalg.norm(v)), float(axis @ ez)
+    if s < 1e-9:
+        swing = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    else:
+        vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+        swing = np.eye(3) + vx + vx @ vx * ((1 - c) / s**2)
+    twist = swing.T @ R
+    angle = float(np.arctan2(twist[1, 0], twist[0, 0]))
+    return rot_to_quat(swing @ rot_z(canonical_yaw(angle, symmetry)))
+
+
 @dataclass
 class Fit:
     """A fitted pose.
@@ -50,22 +133,35 @@ class Fit:
     ----------
     position : ndarray, shape (3,)
     yaw : float
+        Rotation about the world z axis on top of the resting pose (rad).
     cost : float
         Mean truncated squared distance of the observed points to the model (m^2).
     inliers : float
         Fraction of observed points within 1 cm of the model.
+    rest : RestingPose or None
+        The resting pose (None: upright).
     """
 
     position: np.ndarray
     yaw: float
     cost: float
     inliers: float
+    rest: RestingPose | None = None
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Object -> world rotation, shape (3, 3)."""
+        base = np.eye(3) if self.rest is None else quat_to_rot(self.rest.quaternion)
+        return rot_z(self.yaw) @ base
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        return rot_to_quat(self.rotation)
 
 
-def _facing(label: str, position, yaw, eye) -> tuple[np.ndarray, np.ndarray]:
+def _facing(label: str, position, R, eye) -> tuple[np.ndarray, np.ndarray]:
     """World points and normals of the model surface facing a camera at ``eye``, (M, 3) each."""
     pm = point_model(label)
-    R = rot_z(yaw)
     pts = pm.points @ R.T + position
     nrm = pm.normals @ R.T
     keep = np.einsum("ij,ij->i", np.asarray(eye) - pts, nrm) > 0
@@ -78,14 +174,13 @@ def _tree(label: str) -> cKDTree:
     return cKDTree(point_model(label).points)
 
 
-def _match(label, position, yaw, observed, cameras, k=12):
+def _match(label, position, R, observed, cameras, k=4):
     """Nearest camera-facing model point for each observed point (among its k nearest).
 
     Returns the observed points that found one, and their model points and normals, in the
     world frame; three arrays of shape (M, 3).
     """
     pm = point_model(label)
-    R = rot_z(yaw)
     out_q, out_p, out_n = [], [], []
     for cam, q in zip(cameras, observed, strict=True):
         if len(q) == 0:
@@ -105,18 +200,21 @@ def _match(label, position, yaw, observed, cameras, k=12):
     return np.vstack(out_q), np.vstack(out_p), np.vstack(out_n)
 
 
-def _icp(label, position, yaw, observed, cameras, free_yaw, z_min, iterations=30) -> Fit:
-    """Gauss-Newton on point-to-plane residuals ``n . (q - (Rz(yaw) m + t))``.
+def _icp(label, position, rest, yaw, observed, cameras, free_yaw, z_min, iterations=30,
+         gate=0.04) -> Fit:
+    """Gauss-Newton on point-to-plane residuals ``n . (q - (Rz(yaw) R_rest m + t))``.
 
-    Unknowns are ``(yaw, t)`` (4) or ``t`` alone (3) for z-symmetric objects; pairs farther
-    apart than a shrinking gate (4 cm down to 6 mm) are ignored; steps are clipped and ``t_z``
-    kept at or above ``z_min``.
+    Unknowns are ``(yaw, t)`` (4) or ``t`` alone (3) for an upright z-symmetric object; pairs
+    farther apart than a shrinking gate (``gate`` down to 6 mm) are ignored; steps are clipped
+    and ``t_z`` kept at or above ``z_min``.
     """
     t = np.array(position, dtype=float)
+    base = np.eye(3) if rest is None else quat_to_rot(rest.quaternion)
     for it in range(iterations):
-        q, p, n = _match(label, t, yaw, observed, cameras)
+        R = rot_z(yaw) @ base
+        q, p, n = _match(label, t, R, observed, cameras)
         d = np.linalg.norm(q - p, axis=1)
-        tau = max(0.04 * 0.85**it, 0.006)
+        tau = max(gate * 0.85**it, 0.006)
         w = (d < tau).astype(float)
         if w.sum() < 10:
             break
@@ -131,24 +229,65 @@ def _icp(label, position, yaw, observed, cameras, free_yaw, z_min, iterations=30
         else:
             t += np.clip(delta, -0.02, 0.02)
         t[2] = max(t[2], z_min)  # nothing sinks into the table
-        if np.linalg.norm(delta[-3:]) < 2e-5 and (not free_yaw or abs(delta[0]) < 2e-4):
+        if np.linalg.norm(delta[-3:]) < 5e-5 and (not free_yaw or abs(delta[0]) < 5e-4):
             break
-    q, p, _ = _match(label, t, yaw, observed, cameras)
+    R = rot_z(yaw) @ base
+    q, p, _ = _match(label, t, R, observed, cameras)
     total = sum(len(o) for o in observed)
     d = np.concatenate([np.linalg.norm(q - p, axis=1), np.full(total - len(q), 0.01)])
     cost = float(np.mean(np.minimum(d, 0.01) ** 2))
-    return Fit(t, float(yaw), cost, float(np.mean(d < 0.01)))
+    return Fit(t, float(yaw), cost, float(np.mean(d < 0.01)), rest)
 
 
-def _footprint(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Centre (2,) and yaw (mod pi/2) of the minimum-area rectangle around the points' footprint.
+def _footprint(points: np.ndarray) -> tuple[np.ndarray, float, float, float]:
+    """The minimum-area rectangle around the points' footprint: centre (2,), direction of its
+    long side (rad), long and short side (m).
 
     From an oblique view the visible points crowd the near side of an object, so the rectangle's
     centre is a better start than their centroid.
     """
-    xy = (points[:, :2] * 1000.0).astype(np.float32)
-    (cx, cy), (_, _), angle = cv2.minAreaRect(xy)
-    return np.array([cx, cy]) / 1000.0, float(np.radians(angle))
+    rect = cv2.minAreaRect((points[:, :2] * 1000.0).astype(np.float32))
+    box = cv2.boxPoints(rect) / 1000.0
+    e1, e2 = box[1] - box[0], box[2] - box[1]
+    n1, n2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+    e = e1 if n1 >= n2 else e2
+    return (np.asarray(rect[0]) / 1000.0, float(np.arctan2(e[1], e[0])), max(n1, n2),
+            min(n1, n2))
+
+
+def _yaws(model, rest: RestingPose, angle: float, long: float,
+          short: float) -> tuple[list[float], bool]:
+    """Yaw hypotheses for one resting pose, and whether the yaw is free at all.
+
+    The object's longer footprint axis goes along the rectangle's long side (both ways round when
+    the footprint or the rectangle is nearly square); the half turn is added unless the object's
+    symmetry makes it look the same.
+    """
+    symmetry = model.symmetry
+    vertical = rest.name in ("upright", "upside_down")
+    if vertical and symmetry in ("z", "full"):
+        return [0.0], False
+    ex, ey = (np.abs(quat_to_rot(rest.quaternion)) @ np.asarray(model.size, dtype=float))[:2]
+    if vertical and symmetry == "z4":
+        return ([angle] if long - short < 0.02 else [angle, angle + np.pi / 4]), True
+    base = angle if ex >= ey else angle - np.pi / 2
+    yaws = [base] + ([base + np.pi / 2] if abs(ex - ey) < 0.015 or long - short < 0.01 else [])
+    if vertical and symmetry == "z2":
+        return yaws, True
+    return yaws + [y + np.pi for y in yaws], True
+
+
+def _plausible(label: str, heights: np.ndarray) -> list[RestingPose]:
+    """The resting poses whose height fits the observed heights above the table (N,)."""
+    poses = resting_poses(label)
+    top, bottom = np.percentile(heights, 98), np.percentile(heights, 2)
+    ok = [r for r in poses if top - bottom <= r.height + HEIGHT_TOL
+          and top >= r.height - 2 * HEIGHT_TOL]
+    return ok or poses
+
+
+def _subsample(observed, n, rng):
+    return [q[rng.choice(len(q), n, replace=False)] if len(q) > n else q for q in observed]
 
 
 def fit_pose(
@@ -158,6 +297,8 @@ def fit_pose(
     table_z: float,
     depths: list[np.ndarray] | None = None,
     rng: np.random.Generator | None = None,
+    poses: list[RestingPose] | None = None,
+    init: Fit | None = None,
 ) -> Fit:
     """Fit a catalogue object's pose to its observed points.
 
@@ -172,43 +313,65 @@ def fit_pose(
     table_z : float
         Table height (m): the initial guess rests the object on it unless its top is higher.
     depths : list of ndarray, each shape (H, W), optional
-        The cameras' depth images; when given, the yaw hypotheses are ranked by how well the
-        depth confirms them (:func:`verify`) before their ICP cost, which alone can prefer a wrong
+        The cameras' depth images; when given, hypotheses are ranked by how well the depth
+        confirms them (:func:`verify`) before their ICP cost, which alone can prefer a wrong
         orientation that leaves the visible points explained.
     rng : numpy Generator, optional
         For the subsampling (default seeded 0: fits are deterministic).
+    poses : list of RestingPose, optional
+        Resting poses to try (default: those whose height fits the points).
+    init : Fit, optional
+        Refine this fit only (new points of an object already fitted), no search.
 
     Returns
     -------
     Fit
-        The best of the yaw hypotheses (two for 180-degree symmetric boxes, ...).
+        The best hypothesis.
     """
     rng = rng or np.random.default_rng(0)
     m = model_for(label)
-    sub = [q[rng.choice(len(q), MAX_POINTS, replace=False)] if len(q) > MAX_POINTS else q
-           for q in observed]
     allp = np.vstack([q for q in observed if len(q)])
-    h = m.size[2]
+    heights = allp[:, 2] - table_z
+    poses = poses or _plausible(label, heights)
     top = float(np.percentile(allp[:, 2], 98))
-    z0 = max(table_z + h / 2, top - h / 2)
-    centre, y0 = _footprint(allp)
-    start = np.array([centre[0], centre[1], z0])
-    free_yaw = m.symmetry not in ("z", "full")
-    if not free_yaw:
-        hyps = [0.0]
-    else:
-        step = np.pi / 2 if m.symmetry in ("z2", "none") else np.pi / 4
-        count = 4 if m.symmetry == "none" else 2
-        hyps = [y0 + k * step for k in range(count)]
-    z_min = table_z + h / 2 - 0.003
-    fits = [_icp(label, start, y, sub, cameras, free_yaw, z_min) for y in hyps]
-    if depths is None or len(fits) == 1:
-        return min(fits, key=lambda f: f.cost)
+    centre, angle, long, short = _footprint(allp)
+    coarse = _subsample(observed, COARSE_POINTS, rng)
+    fine = _subsample(observed, MAX_POINTS, rng)
+    if init is not None:
+        rest = init.rest or resting_poses(label)[0]
+        free = _yaws(m, rest, 0.0, 0.0, 0.0)[1]
+        z_min = table_z + rest.height / 2 - 0.003
+        return _icp(label, init.position, rest, init.yaw, fine, cameras, free, z_min,
+                    gate=0.015)
+    names = {r.name for r in poses}
+    flip = next((r for r in poses if r.name == "upside_down"), None)
+    hyps: list[tuple[Fit, bool, float]] = []
+    for rest in poses:
+        if rest.name == "upside_down" and "upright" in names:
+            continue  # the same outline as upright: tried at the upright fits below
+        h = rest.height
+        start = np.array([centre[0], centre[1], max(table_z + h / 2, top - h / 2)])
+        z_min = table_z + h / 2 - 0.003
+        yaws, free = _yaws(m, rest, angle, long, short)
+        for y in yaws:
+            f = _icp(label, start, rest, y, coarse, cameras, free, z_min, iterations=12)
+            hyps.append((f, free, z_min))
+            if rest.name == "upright" and flip is not None:
+                hyps.append((Fit(f.position, f.yaw, f.cost, f.inliers, flip), free, z_min))
 
     def score(f: Fit) -> float:
-        return round(verify(label, f.position, f.yaw, depths, cameras).consistency * f.inliers, 2)
+        if depths is None:
+            return -f.cost
+        s = verify(label, f.position, f.rotation, depths, cameras)
+        return round(s.consistency * f.inliers, 2) - f.cost
 
-    return max(fits, key=lambda f: (score(f), -f.cost))
+    scores = [score(h[0]) for h in hyps]
+    order = np.argsort(scores)[::-1]
+    keep = [order[0]] + [i for i in order[1:2] if scores[i] > scores[order[0]] - 0.1]
+    ranked = [hyps[i] for i in keep]
+    fits = [_icp(label, f.position, f.rest, f.yaw, fine, cameras, free, z_min, gate=0.015)
+            for f, free, z_min in ranked]
+    return max(fits, key=score)
 
 
 @dataclass
@@ -241,19 +404,22 @@ class Support:
 
 
 def verify(
-    label: str, position: np.ndarray, yaw: float, depths: list[np.ndarray], cameras: list[Camera]
+    label: str, position: np.ndarray, orientation, depths: list[np.ndarray],
+    cameras: list[Camera],
 ) -> Support:
     """Compare a fitted model with every camera's depth image.
 
     Model points facing a camera are projected; those hidden by the model itself (more than 1 cm
     behind the nearest model point in a 4x4-pixel cell) are ignored; the rest are supported,
-    occluded or contradicted by the measured depth at their pixel.
+    occluded or contradicted by the measured depth at their pixel. A pixel without depth (dropped
+    by the sensor) counts for nothing.
 
     Parameters
     ----------
     label : str
     position : ndarray, shape (3,)
-    yaw : float
+    orientation : float, ndarray (4,) or ndarray (3, 3)
+        Yaw of an upright object, a quaternion ``[x, y, z, w]`` or a rotation matrix.
     depths : list of ndarray, each shape (H, W)
         Metric depth images.
     cameras : list of Camera
@@ -262,9 +428,10 @@ def verify(
     -------
     Support
     """
+    R = rotation_of(orientation)
     s = Support()
     for depth, cam in zip(depths, cameras, strict=True):
-        pts, _ = _facing(label, position, yaw, cam.eye)
+        pts, _ = _facing(label, position, R, cam.eye)
         uv, z = cam.world_to_pixels(pts)
         u = np.round(uv[:, 0]).astype(int)
         v = np.round(uv[:, 1]).astype(int)
@@ -278,8 +445,9 @@ def verify(
         front = z <= nearest[cell] + 0.01
         u, v, z = u[front], v[front], z[front]
         measured = depth[v, u]
-        tol = DEPTH_TOL * np.maximum(1.0, z)
-        s.supported += int(np.sum(np.abs(measured - z) < tol))
-        s.occluded += int(np.sum(measured <= z - tol))
-        s.contradicted += int(np.sum(measured >= z + tol))
+        known = measured < 0.99 * cam.far
+        tol = DEPTH_TOL * np.maximum(1.0, z * z)
+        s.supported += int(np.sum(known & (np.abs(measured - z) < tol)))
+        s.occluded += int(np.sum(known & (measured <= z - tol)))
+        s.contradicted += int(np.sum(known & (measured >= z + tol)))
     return s

@@ -2,7 +2,8 @@
 
 Each model is a set of points with outward normals in the object frame (origin at the bounding-box
 centre, z up), as a trained pose estimator would hold for every known object. Open containers
-include their inner walls and inner floor; the bottom face (always on the table) is left out.
+include their inner walls and inner floor; every outer face is sampled, the bottom too (an object
+lying on its side shows it; upright, it faces away from every camera and is never matched).
 """
 
 from __future__ import annotations
@@ -54,8 +55,8 @@ def _rect(centre, axis_u, axis_v, a, b, normal, spacing):
     return pts, np.tile(np.asarray(normal, dtype=float), (len(pts), 1))
 
 
-def _box_faces(w, d, h, zc, spacing, outward=True, top=True):
-    """The four side faces (and optionally the top) of an axis-aligned box centred at (0, 0, zc)."""
+def _box_faces(w, d, h, zc, spacing, outward=True, top=True, bottom=False):
+    """The four side faces (optionally the top and the bottom) of a box centred at (0, 0, zc)."""
     s = 1.0 if outward else -1.0
     ex, ey, ez = np.eye(3)
     parts = [
@@ -66,6 +67,8 @@ def _box_faces(w, d, h, zc, spacing, outward=True, top=True):
     ]
     if top:
         parts.append(_rect((0, 0, zc + h / 2), ex, ey, w, d, s * ez, spacing))
+    if bottom:
+        parts.append(_rect((0, 0, zc - h / 2), ex, ey, w, d, -s * ez, spacing))
     return parts
 
 
@@ -92,15 +95,14 @@ def _tube(r, z0, z1, outward, spacing):
 
 
 def _sphere(r, spacing):
-    """Upper 80 % of a sphere's surface (Fibonacci lattice)."""
+    """A sphere's surface (Fibonacci lattice)."""
     n = max(50, round(4 * np.pi * r * r / spacing**2))
     i = np.arange(n) + 0.5
     z = 1 - 2 * i / n
     phi = np.pi * (1 + 5**0.5) * i
     rho = np.sqrt(1 - z * z)
     nrm = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
-    keep = z > -0.6
-    return r * nrm[keep], nrm[keep]
+    return r * nrm, nrm
 
 
 def _sample(m: ObjectModel, spacing: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -108,12 +110,15 @@ def _sample(m: ObjectModel, spacing: float) -> list[tuple[np.ndarray, np.ndarray
     if m.shape == "sphere":
         return [_sphere(w / 2, spacing)]
     if m.shape == "cylinder":
-        return [_tube(w / 2, -h / 2, h / 2, True, spacing), _disc(0, w / 2, h / 2, 1, spacing)]
+        return [_tube(w / 2, -h / 2, h / 2, True, spacing), _disc(0, w / 2, h / 2, 1, spacing),
+                _disc(0, w / 2, -h / 2, -1, spacing)]
+    if m.shape == "box":
+        return _box_faces(w, d, h, 0.0, spacing, top=True, bottom=True)
     if m.shape == "open_box":
         t = m.params["wall"]
         inner_h = h - t
         return [
-            *_box_faces(w, d, h, 0.0, spacing, top=False),
+            *_box_faces(w, d, h, 0.0, spacing, top=False, bottom=True),
             *_box_faces(w - 2 * t, d - 2 * t, inner_h, t / 2, spacing, outward=False, top=False),
             _rect((0, 0, -h / 2 + t), np.eye(3)[0], np.eye(3)[1], w - 2 * t, d - 2 * t,
                   (0, 0, 1), spacing),
@@ -127,6 +132,7 @@ def _sample(m: ObjectModel, spacing: float) -> list[tuple[np.ndarray, np.ndarray
             _tube(r - t, -h / 2 + t, h / 2, False, spacing),
             _disc(0, r - t, -h / 2 + t, 1, spacing),
             _disc(r - t, r, h / 2, 1, spacing / 2),
+            _disc(0, r, -h / 2, -1, spacing),
         ]
     if m.shape == "ring":
         ri, ro = m.params["inner_radius"], m.params["outer_radius"]
@@ -134,6 +140,7 @@ def _sample(m: ObjectModel, spacing: float) -> list[tuple[np.ndarray, np.ndarray
             _tube(ro, -h / 2, h / 2, True, spacing),
             _tube(ri, -h / 2, h / 2, False, spacing),
             _disc(ri, ro, h / 2, 1, spacing / 2),
+            _disc(ri, ro, -h / 2, -1, spacing / 2),
         ]
     if m.shape == "station":
         hb, rs = m.params["base_height"], m.params["shaft_radius"]

@@ -10,43 +10,15 @@ import numpy as np
 from core.objects import model_for
 from core.perception.annotate import annotate, save_png
 from core.perception.cameras import Camera, RGBDImage, default_cameras
-from core.perception.fitting import canonical_yaw
+from core.perception.fitting import canonical_quaternion
 from core.perception.manual import load_scene_file, objects_from_dicts
+from core.perception.selffilter import arm_model
 from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject, Observation
 from core.perception.vision import detect
 
 __all__ = ["MODES", "Perception", "canonical_quaternion"]
 
 MODES = ("vision", "manual", "truth")
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of ``[x, y, z, w]`` quaternions."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
-
-
-def canonical_quaternion(quaternion, symmetry: str) -> np.ndarray:
-    """Reduce an orientation to its symmetry class's representative, shape (4,) -> (4,).
-
-    The yaw of the object's x axis is brought into [0, pi) for ``z2``, [0, pi/2) for ``z4`` and to
-    0 for ``z`` / ``full`` by a rotation about the object's own z axis, so tilts are kept.
-    """
-    q = np.asarray(quaternion, dtype=float)
-    q = q / np.linalg.norm(q)
-    if symmetry == "none":
-        return q
-    x, y, z, w = q
-    yaw = np.arctan2(2 * (x * y + z * w), 1 - 2 * (y * y + z * z))
-    turn = yaw - canonical_yaw(yaw, symmetry)
-    out = _qmul(q, np.array([0.0, 0.0, np.sin(-turn / 2), np.cos(-turn / 2)]))
-    return out if out[3] >= 0 else -out
 
 
 class Perception:
@@ -90,9 +62,21 @@ class Perception:
         self.last_images: list[RGBDImage] = []
 
     def render(self, world) -> list[RGBDImage]:
-        """One RGB-D frame per camera of a world (anything with a PyBullet ``client``)."""
-        self.last_images = [cam.render(world.client) for cam in self.cameras]
-        return self.last_images
+        """One RGB-D frame per camera of a world.
+
+        A :class:`~core.robot.world.World` renders through its appearance (lights, calibration
+        error, sensor noise: ``world.render(camera)``); anything else with a PyBullet ``client``
+        is rendered exactly. A camera's own noise settings are added on top.
+        """
+        images = []
+        for cam in self.cameras:
+            if hasattr(world, "render"):
+                rgb, depth = world.render(cam)
+                images.append(cam.sense(rgb, depth))
+            else:
+                images.append(cam.render(world.client))
+        self.last_images = images
+        return images
 
     def observe(
         self, world=None, scene_file: str | os.PathLike | None = None, objects: list | None = None
@@ -123,7 +107,7 @@ class Perception:
         elif self.mode == "truth":
             found = self._truth(world)
         else:
-            found = detect(self.render(world), threshold=self.threshold)
+            found = detect(self.render(world), threshold=self.threshold, arm=arm_model(world))
         obs = Observation(objects=found)
         if self.image_path is not None and world is not None:
             obs.image_path = self.save_image(world, found)

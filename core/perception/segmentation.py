@@ -1,245 +1,360 @@
-"""Colour and depth segmentation of RGB-D frames into candidate object clusters.
+"""Segmentation of RGB-D frames from geometry: the table plane, the arm, 3-D clusters.
 
-Works only from the images and the calibration: pixels are lifted to the world with the camera's
-intrinsics and extrinsics, the table plane is found in the depth, and the points above it are
-labelled by colour against the catalogue's known appearance and split into 3-D connected clusters.
+Works from the depth images, the calibration and the arm's own model only, never from colour:
+
+1. every pixel is lifted to the world with the calibrated camera;
+2. the table plane is fitted to the points near the known table height and the camera pose is
+   corrected so that the measured plane is the table (this removes the calibration's tilt and
+   height error: :func:`level_camera`), and the points are lifted again;
+3. points above the table (by more than the measured spread of the table points) that do not lie
+   inside the arm's collision hulls at its measured joint angles (:mod:`~.selffilter`) are kept;
+4. they are split where neighbouring pixels are far apart in 3-D (a depth edge) and grouped into
+   4-connected image regions; regions of one camera that touch in 3-D (the inside and the outer
+   wall of an open box, split at its rim) are joined, each a :class:`Cluster` seen by one camera.
+
+Objects that touch in 3-D can share a cluster; :mod:`~core.perception.vision` explains such a
+cluster by one object's model and segments what is left over again.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from core.objects import OBJECTS
-from core.perception.cameras import RGBDImage, back_project
+from core.perception.cameras import Camera, RGBDImage
 
 __all__ = [
-    "NEUTRAL",
     "Cluster",
-    "colour_classes",
-    "neutral_tints",
+    "Frame",
+    "level_camera",
+    "lift",
+    "merge_fragments",
+    "prepare",
+    "region_clusters",
     "segment",
-    "split_neutral",
-    "table_height",
 ]
 
-NEUTRAL = "neutral"
-"""Colour class of white and grey pixels that belong to no catalogue object (robot links,
-station shaft); the white plate and the grey bearing ring are told apart from them by tint."""
-
-MIN_HEIGHT = 0.004
+MIN_HEIGHT = 0.005
 """Points less than this above the table plane are table (m); raised to 4 standard deviations
 of the measured table heights when the depth is noisy."""
-STRIDE = 2
-"""Pixel subsampling for clustering."""
-LINK_RADIUS = 0.012
-"""Two points closer than this belong to the same cluster (m)."""
-MIN_POINTS = 25
-"""Smallest cluster kept (subsampled points)."""
-MAX_ANGLE_DEG = 9.0
-"""Largest angle between a pixel's RGB vector and a reference colour to take its class."""
-NEUTRAL_SATURATION = 0.16
-MIN_BRIGHTNESS = 40
-DISTRACTORS = {"pour_particle": (0.95, 0.55, 0.1)}
-"""Known colours in the workcell that are not catalogue objects (their pixels are ignored)."""
-GREY_TINTS = {"robot": 1.0, "station_shaft": 0.78 / 0.75}
-"""Blue-to-red ratios of the workcell's grey parts that are not catalogue objects (ignored)."""
-TINT_BLUR = 9
-"""Box filter (pixels) over the white/grey pixels before their tint is measured."""
+LINK = 0.012
+"""Neighbouring pixels farther apart than this in 3-D (plus the noise allowance) are split (m)."""
+MIN_PIXELS = 40
+"""Smallest cluster kept (pixels)."""
+FRAGMENT_GAP = 0.008
+"""Clusters of one camera closer than this in 3-D are parts of one object (m)."""
+TABLE_WINDOW = 0.03
+"""The table plane is searched within this distance of the known table height (m)."""
+
+
+@dataclass
+class Frame:
+    """One camera's frame lifted to the world.
+
+    Attributes
+    ----------
+    image : RGBDImage
+        The frame; its ``camera`` is the levelled calibration (:func:`level_camera`).
+    index : int
+        Camera index in the list given to :func:`segment`.
+    points : ndarray, shape (H, W, 3), float32
+        World point of every pixel (NaN where there is no depth).
+    height : ndarray, shape (H, W), float32
+        Height above the table plane (m; NaN where there is no depth).
+    above : ndarray of bool, shape (H, W)
+        Object pixels: above the table, not the arm.
+    table_std : float
+        Robust standard deviation of the table points about the plane (m).
+    """
+
+    image: RGBDImage
+    index: int
+    points: np.ndarray
+    height: np.ndarray
+    above: np.ndarray
+    table_std: float
+
+    @property
+    def camera(self) -> Camera:
+        return self.image.camera
 
 
 @dataclass
 class Cluster:
-    """Points of one colour class that hang together in 3-D, seen by one camera.
+    """Pixels of one camera that hang together in 3-D.
 
     Attributes
     ----------
-    colour : str
-        A catalogue label whose colour matched, or :data:`NEUTRAL`.
-    points : ndarray, shape (N, 3)
-        World points (m), every pixel of the cluster.
     camera : int
-        Index of the camera (in the list given to :func:`segment`).
+        Camera index.
+    pixels : ndarray of int, shape (N, 2)
+        ``(v, u)`` (row, column) of every pixel.
+    points : ndarray, shape (N, 3)
+        World points (m).
     """
 
-    colour: str
-    points: np.ndarray
     camera: int
+    pixels: np.ndarray
+    points: np.ndarray
+
+    def mask(self, shape: tuple[int, int]) -> np.ndarray:
+        """The cluster as a boolean image of ``shape``."""
+        m = np.zeros(shape, dtype=bool)
+        m[self.pixels[:, 0], self.pixels[:, 1]] = True
+        return m
 
 
-def colour_classes() -> tuple[list[str], np.ndarray]:
-    """Chromatic reference colours: labels and unit RGB vectors, shape (K, 3).
-
-    Catalogue colours first, then the :data:`DISTRACTORS`. Low-saturation catalogue colours
-    (white plate, grey ring) are left to :data:`NEUTRAL`.
-    """
-    labels, refs = [], []
-    colours = [(m.label, m.rgba[:3]) for m in OBJECTS.values()] + list(DISTRACTORS.items())
-    for label, colour in colours:
-        rgb = np.asarray(colour, dtype=float)
-        if (rgb.max() - rgb.min()) / rgb.max() < NEUTRAL_SATURATION:
-            continue
-        labels.append(label)
-        refs.append(rgb / np.linalg.norm(rgb))
-    return labels, np.array(refs)
-
-
-def classify_pixels(rgb: np.ndarray) -> np.ndarray:
-    """Colour class index per pixel: k for ``colour_classes()[0][k]``, K for neutral, -1 none.
-
-    Parameters
-    ----------
-    rgb : ndarray, shape (H, W, 3), uint8
-
-    Returns
-    -------
-    ndarray of int, shape (H, W)
-    """
-    labels, refs = colour_classes()
-    c = rgb.astype(np.float32)
-    mx, mn = c.max(axis=2), c.min(axis=2)
-    sat = (mx - mn) / np.maximum(mx, 1.0)
-    unit = c / np.maximum(np.linalg.norm(c, axis=2, keepdims=True), 1e-6)
-    cos = unit @ refs.T.astype(np.float32)
-    best = np.argmax(cos, axis=2)
-    ok = np.take_along_axis(cos, best[..., None], axis=2)[..., 0] > np.cos(
-        np.radians(MAX_ANGLE_DEG)
-    )
-    out = np.where(ok, best, -1)
-    out[sat < NEUTRAL_SATURATION] = len(labels)
-    out[mx < MIN_BRIGHTNESS] = -1
+def lift(depth: np.ndarray, camera: Camera) -> np.ndarray:
+    """World point of every pixel, shape (H, W, 3) float32; NaN where there is no depth."""
+    h, w = depth.shape
+    K = camera.intrinsics
+    R, t = camera.pose
+    valid = depth < 0.99 * camera.far
+    z = np.where(valid, depth, np.nan)
+    u = (np.arange(w) - K[0, 2]) / K[0, 0]
+    v = (np.arange(h) - K[1, 2]) / K[1, 1]
+    x = z * u[None, :]
+    y = z * v[:, None]
+    # world = R @ [x, y, z] + t, channel by channel (a 3x3 BLAS product is slow here)
+    out = np.empty((h, w, 3), dtype=np.float32)
+    for i in range(3):
+        out[:, :, i] = R[i, 0] * x + R[i, 1] * y + R[i, 2] * z + t[i]
     return out
 
 
-def neutral_tints() -> tuple[list[str], np.ndarray]:
-    """Labels and blue-to-red ratios of the low-saturation colours, catalogue objects first.
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation (3, 3) turning unit vector a onto unit vector b."""
+    v = np.cross(a, b)
+    s, c = np.linalg.norm(v), float(a @ b)
+    if s < 1e-12:
+        return np.eye(3)
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx * ((1 - c) / s**2)
 
-    The names that are not catalogue labels (:data:`GREY_TINTS`) map to :data:`NEUTRAL`.
+
+def _table_plane(points: np.ndarray, prior: float) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """Least-squares plane through the table points near ``prior``, refined twice.
+
+    Returns the unit normal (3,) pointing up, a point on the plane (3,) and the robust spread of
+    the inliers (m), or None when fewer than 500 points are near the prior height.
     """
-    labels, tints = [], []
-    for m in OBJECTS.values():
-        r, _, b = m.rgba[:3]
-        if (max(m.rgba[:3]) - min(m.rgba[:3])) / max(m.rgba[:3]) < NEUTRAL_SATURATION:
-            labels.append(m.label)
-            tints.append(b / r)
-    return labels + list(GREY_TINTS), np.array(tints + list(GREY_TINTS.values()))
+    pts = points[np.abs(points[:, 2] - prior) < TABLE_WINDOW]
+    if len(pts) < 500:
+        return None
+    hist, edges = np.histogram(pts[:, 2], bins=np.arange(prior - TABLE_WINDOW,
+                                                         prior + TABLE_WINDOW + 1e-9, 0.002))
+    level = 0.5 * (edges[np.argmax(hist)] + edges[np.argmax(hist) + 1])
+    sel = pts[np.abs(pts[:, 2] - level) < 0.008]
+    normal, centre, spread = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, level]), 0.0
+    for _ in range(3):
+        if len(sel) < 500:
+            return None
+        centre = sel.mean(axis=0)
+        A = np.column_stack([sel[:, 0] - centre[0], sel[:, 1] - centre[1]])
+        coef, *_ = np.linalg.lstsq(A, sel[:, 2] - centre[2], rcond=None)
+        normal = np.array([-coef[0], -coef[1], 1.0])
+        normal /= np.linalg.norm(normal)
+        resid = (pts - centre) @ normal
+        spread = float(1.4826 * np.median(np.abs((sel - centre) @ normal)))
+        sel = pts[np.abs(resid) < max(0.002, 3.5 * spread)]
+    return normal, centre, spread
 
 
-def split_neutral(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Nearest grey tint per pixel of ``mask``: index into ``neutral_tints()``, -1 outside.
+def level_camera(image: RGBDImage, table_z: float = 0.0) -> tuple[RGBDImage, float]:
+    """Correct a camera's calibration so that the table it sees is the plane ``z = table_z``.
 
-    The blue and red channels are averaged over a small window of masked pixels only (a
-    normalised box filter), so colour noise averages out and neighbouring colours never mix in.
+    The plane is fitted to the lifted points near ``table_z``; the camera is turned about a point
+    of the plane by the smallest rotation that levels it and moved along z onto it. Tilt and
+    height errors of the calibration vanish; an error of the rotation about the vertical and of
+    the horizontal position remains (a flat table cannot show it).
+
+    Returns
+    -------
+    image : RGBDImage
+        The same pixels with the corrected camera.
+    spread : float
+        Robust standard deviation of the table points about the plane (m).
+    """
+    cam = image.camera
+    pts = lift(image.depth[::4, ::4], _subsampled(cam, 4)).reshape(-1, 3)
+    pts = pts[np.isfinite(pts[:, 0])]
+    plane = _table_plane(pts, table_z)
+    if plane is None:
+        return image, 0.0
+    normal, centre, spread = plane
+    Rc = _rotation_between(normal, np.array([0.0, 0.0, 1.0]))
+    level = np.array([centre[0], centre[1], table_z])
+
+    def move(x) -> tuple[float, float, float]:
+        return tuple(float(v) for v in Rc @ (np.asarray(x, dtype=float) - centre) + level)
+
+    fixed = replace(cam, eye=move(cam.eye), target=move(cam.target),
+                    up=tuple(float(v) for v in Rc @ np.asarray(cam.up, dtype=float)), _cache={})
+    return RGBDImage(image.rgb, image.depth, fixed), spread
+
+
+def _subsampled(cam: Camera, k: int) -> Camera:
+    """The camera with its image subsampled by k (pixel (v, u) -> (k v, k u))."""
+
+    class _Sub:
+        far = cam.far
+        pose = cam.pose
+        intrinsics = np.array([[cam.intrinsics[0, 0] / k, 0, cam.intrinsics[0, 2] / k],
+                               [0, cam.intrinsics[1, 1] / k, cam.intrinsics[1, 2] / k],
+                               [0, 0, 1.0]])
+
+    return _Sub()  # type: ignore[return-value]
+
+
+def prepare(image: RGBDImage, index: int, table_z: float = 0.0, arm=None) -> Frame:
+    """Level the camera on the table, lift the frame, mark the object pixels.
 
     Parameters
     ----------
-    rgb : ndarray, shape (H, W, 3), uint8
-    mask : ndarray of bool, shape (H, W)
+    image : RGBDImage
+    index : int
+        Camera index.
+    table_z : float
+        Known table height (m).
+    arm : ArmModel, optional
+        The arm at its measured joint angles (:func:`~core.perception.selffilter.arm_model`);
+        its points are not object points.
     """
-    _, tints = neutral_tints()
-    m = mask.astype(np.float32)
-    k = (TINT_BLUR, TINT_BLUR)
-    weight = cv2.blur(m, k)
-    red = cv2.blur(rgb[:, :, 0].astype(np.float32) * m, k) / np.maximum(weight, 1e-6)
-    blue = cv2.blur(rgb[:, :, 2].astype(np.float32) * m, k) / np.maximum(weight, 1e-6)
-    ratio = blue / np.maximum(red, 1.0)
-    nearest = np.argmin(np.abs(ratio[..., None] - tints[None, None, :]), axis=2)
-    return np.where(mask, nearest, -1)
+    image, spread = level_camera(image, table_z)
+    points = lift(image.depth, image.camera)
+    height = points[:, :, 2] - np.float32(table_z)
+    above = np.nan_to_num(height, nan=-1.0) > max(MIN_HEIGHT, 4.0 * spread)
+    if arm is not None:
+        v, u = np.nonzero(above)
+        inside = arm.contains(points[v, u])
+        above[v[inside], u[inside]] = False
+    return Frame(image, index, points, height, above, spread)
 
 
-def table_height(
-    z: np.ndarray, prior: float = 0.0, window: float = 0.03
-) -> tuple[float, float]:
-    """Height of the table plane and the spread of its points, from world heights (N,).
+def region_clusters(frame: Frame, mask: np.ndarray) -> list[Cluster]:
+    """Split the pixels of ``mask`` at depth edges into 4-connected clusters.
 
-    The mode of a 1 mm histogram within ``prior +- window``, refined by the median of the points
-    within 5 mm of it; the spread is their robust standard deviation (1.4826 MAD).
+    A pixel is cut off from a neighbour when their points are farther apart than :data:`LINK`
+    plus four times the noise of a difference; cut pixels are then given to the adjacent cluster
+    whose point is nearest (if within the same distance), so thin parts are not lost.
     """
-    near = z[np.abs(z - prior) < window]
-    if near.size < 100:
-        return prior, 0.0
-    hist, edges = np.histogram(near, bins=np.arange(prior - window, prior + window + 1e-9, 0.001))
-    peak = 0.5 * (edges[np.argmax(hist)] + edges[np.argmax(hist) + 1])
-    close = near[np.abs(near - peak) < 0.005]
-    level = float(np.median(close))
-    return level, float(1.4826 * np.median(np.abs(close - level)))
+    P = frame.points
+    gap = LINK + 4.0 * np.sqrt(2.0) * frame.table_std
+    m = mask.copy()
+    cut = np.zeros_like(m)
+    dr = np.linalg.norm(P[:, 1:] - P[:, :-1], axis=2)
+    dd = np.linalg.norm(P[1:] - P[:-1], axis=2)
+    far_r = m[:, 1:] & m[:, :-1] & ~(dr < gap)
+    far_d = m[1:] & m[:-1] & ~(dd < gap)
+    cut[:, 1:] |= far_r
+    cut[:, :-1] |= far_r
+    cut[1:] |= far_d
+    cut[:-1] |= far_d
+    core = m & ~cut
+    count, labels = cv2.connectedComponents(core.astype(np.uint8), connectivity=4)
+    labels = labels.astype(np.int32)
+    # hand the cut pixels to the nearest adjacent cluster (two sweeps reach 2-pixel bands)
+    for _ in range(2):
+        todo = m & (labels == 0)
+        if not todo.any():
+            break
+        v, u = np.nonzero(todo)
+        best = np.full(len(v), np.inf)
+        owner = np.zeros(len(v), dtype=np.int32)
+        for dv, du in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+            vv = np.clip(v + dv, 0, m.shape[0] - 1)
+            uu = np.clip(u + du, 0, m.shape[1] - 1)
+            lab = labels[vv, uu]
+            d = np.linalg.norm(P[vv, uu] - P[v, u], axis=1)
+            better = (lab > 0) & (d < gap) & (d < best)
+            best[better] = d[better]
+            owner[better] = lab[better]
+        labels[v, u] = owner
+    flat = labels.ravel()
+    sizes = np.bincount(flat, minlength=count)
+    order = np.argsort(flat, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    out = []
+    w = m.shape[1]
+    for k in range(1, count):
+        if sizes[k] < MIN_PIXELS:
+            continue
+        idx = order[starts[k]:starts[k + 1]]
+        pix = np.column_stack([idx // w, idx % w])
+        out.append(Cluster(frame.index, pix, P[pix[:, 0], pix[:, 1]].astype(np.float64)))
+    return out
 
 
-def _clusters(points: np.ndarray) -> list[np.ndarray]:
-    """Index arrays of the 3-D connected components of ``points``, shape (N, 3)."""
-    if len(points) < MIN_POINTS:
-        return []
-    pairs = cKDTree(points).query_pairs(LINK_RADIUS, output_type="ndarray")
-    n = len(points)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    count, lab = connected_components(graph, directed=False)
-    sizes = np.bincount(lab, minlength=count)
-    return [np.nonzero(lab == k)[0] for k in np.nonzero(sizes >= MIN_POINTS)[0]]
+def merge_fragments(clusters: list[Cluster], gap: float = FRAGMENT_GAP) -> list[Cluster]:
+    """Join clusters of one camera whose points come within ``gap`` of each other in 3-D.
+
+    An open container seen over its rim splits at the rim's depth edge into its outer wall and
+    its inside, which touch in 3-D; two objects a centimetre apart stay apart.
+    """
+    n = len(clusters)
+    if n < 2:
+        return clusters
+    rng = np.random.default_rng(0)
+    samples = [c.points[rng.choice(len(c.points), min(len(c.points), 400), replace=False)]
+               for c in clusters]
+    lo = np.array([s.min(axis=0) for s in samples])
+    hi = np.array([s.max(axis=0) for s in samples])
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    trees: dict[int, cKDTree] = {}
+    for i in range(n):
+        for j in range(i + 1, n):
+            if clusters[i].camera != clusters[j].camera:
+                continue
+            if np.any(lo[i] > hi[j] + gap) or np.any(lo[j] > hi[i] + gap):
+                continue
+            a, b = (i, j) if len(clusters[i].points) >= len(clusters[j].points) else (j, i)
+            tree = trees.setdefault(a, cKDTree(clusters[a].points))
+            d, _ = tree.query(clusters[b].points, distance_upper_bound=gap)
+            if np.isfinite(d).any():
+                parent[root(i)] = root(j)
+    groups: dict[int, list[int]] = {}
+    for i in range(n):
+        groups.setdefault(root(i), []).append(i)
+    out = []
+    for members in groups.values():
+        if len(members) == 1:
+            out.append(clusters[members[0]])
+            continue
+        out.append(Cluster(clusters[members[0]].camera,
+                           np.vstack([clusters[k].pixels for k in members]),
+                           np.vstack([clusters[k].points for k in members])))
+    return out
 
 
-def segment(images: list[RGBDImage], table_prior: float = 0.0) -> tuple[list[Cluster], float]:
-    """Split every frame into colour clusters above the table.
+def segment(images: list[RGBDImage], table_z: float = 0.0,
+            arm=None) -> tuple[list[Frame], list[Cluster]]:
+    """Lift every frame and split its object pixels into clusters.
 
     Parameters
     ----------
     images : list of RGBDImage
         One frame per calibrated camera.
-    table_prior : float
-        Expected table height (m); the plane is measured within 3 cm of it.
+    table_z : float
+        Known table height (m).
+    arm : ArmModel, optional
+        The arm at its measured joint angles; its pixels are removed.
 
     Returns
     -------
+    frames : list of Frame
+        Per camera, with the levelled calibration.
     clusters : list of Cluster
-    table_z : float
-        Measured table height (m), the median over cameras.
     """
-    labels, _ = colour_classes()
-    greys, _ = neutral_tints()
-    names = labels + [g if g in OBJECTS else NEUTRAL for g in greys]
-    lifted = []
-    for im in images:
-        pts, pix = back_project(im.depth, im.camera)
-        lifted.append((pts, pix))
-    planes = np.array([table_height(pts[:, 2], table_prior) for pts, _ in lifted])
-    table_z = float(np.median(planes[:, 0]))
-    min_height = max(MIN_HEIGHT, 4.0 * float(planes[:, 1].max()))
-    out: list[Cluster] = []
-    for ci, (im, (pts, pix)) in enumerate(zip(images, lifted, strict=True)):
-        above = pts[:, 2] > table_z + min_height
-        above_img = np.zeros(im.depth.shape, dtype=bool)
-        above_img[pix[above, 0], pix[above, 1]] = True
-        cls_img = classify_pixels(im.rgb)
-        grey = split_neutral(im.rgb, above_img & (cls_img == len(labels)))
-        cls_img = np.where(grey >= 0, len(labels) + grey, cls_img)
-        cls = cls_img[pix[:, 0], pix[:, 1]]
-        sub = (pix[:, 0] % STRIDE == 0) & (pix[:, 1] % STRIDE == 0)
-        for k, name in enumerate(names):
-            if name in DISTRACTORS or name == NEUTRAL:
-                continue
-            sel = above & (cls == k)
-            if sel.sum() < MIN_POINTS:
-                continue
-            cand = pts[sel]
-            coarse = sub[sel]
-            idx_coarse = np.nonzero(coarse)[0]
-            comps = _clusters(cand[idx_coarse])
-            if not comps:
-                continue
-            # hand every full-resolution point to the cluster of its nearest subsampled point
-            owner = np.full(len(idx_coarse), -1)
-            for j, comp in enumerate(comps):
-                owner[comp] = j
-            keep = owner >= 0
-            tree = cKDTree(cand[idx_coarse[keep]])
-            dist, nn = tree.query(cand, distance_upper_bound=LINK_RADIUS)
-            found = np.isfinite(dist)
-            assign = np.full(len(cand), -1)
-            assign[found] = owner[keep][nn[found]]
-            for j in range(len(comps)):
-                out.append(Cluster(name, cand[assign == j], ci))
-    return out, table_z
+    frames = [prepare(im, k, table_z, arm) for k, im in enumerate(images)]
+    clusters = merge_fragments([c for f in frames for c in region_clusters(f, f.above)])
+    return frames, clusters

@@ -1,36 +1,63 @@
 """Vision mode: objects, 6-D poses and confidences from RGB-D frames and the calibration alone.
 
-Pipeline: :func:`~core.perception.segmentation.segment` splits each frame into colour clusters
-above the measured table plane; each cluster gets a label from its colour (white and grey ones
-from their tint; the robot's and the station shaft's greys are ignored) if its footprint is
-plausible for that object, its pose from :func:`~core.perception.fitting.fit_pose`; fits of one
-label that overlap (fragments of one object, or the same object seen by two cameras) are merged
-and refitted on the union of their points. The confidence comes from the projective check of the
-final model against every camera's depth: it falls when the depth contradicts the model or when
-most of the model is hidden.
+Pipeline:
+
+1. :func:`~core.perception.segmentation.segment` levels each camera on the table, removes the
+   arm and splits what stands on the table into 3-D clusters, from geometry only;
+2. the classifier (:mod:`~core.perception.classifier`, trained on domain-randomized renders)
+   gives each cluster class probabilities from its crop and its size and shape;
+3. each likely catalogue label is fitted to the cluster over the object's resting poses
+   (:func:`~core.perception.fitting.fit_pose`) and scored by how much of the cluster the fitted
+   model explains and how well the depth confirms it; the label is the one the image and the
+   geometry agree on. What the accepted model does not explain (an apple on the plate, a ring on
+   the station's shaft, a neighbour touching it) is segmented again and goes through the same
+   steps;
+4. a cluster no catalogue model explains is ``unknown`` (an object the catalogue does not know)
+   or dropped as background (sensor debris, particles); one that the fitted model of an accepted
+   object explains (the inside of an open box, split off at its rim) joins that object;
+5. fits of one label that are one object (fragments, or the same object seen by two cameras) are
+   merged and refitted on the union of their points; the confidence comes from the projective
+   check of the final model against every camera's depth.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from core.objects import model_for
+from core.objects import OBJECTS, model_for
 from core.perception.cameras import Camera, RGBDImage
-from core.perception.fitting import Fit, Support, canonical_yaw, fit_pose, rot_z, verify
+from core.perception.classifier import BACKGROUND, UNKNOWN, Classifier, default_classifier
+from core.perception.features import cluster_features
+from core.perception.fitting import Fit, Support, canonical_quaternion, fit_pose, verify
 from core.perception.models import point_model
-from core.perception.segmentation import NEUTRAL, Cluster, segment
+from core.perception.segmentation import MIN_PIXELS, Cluster, Frame, region_clusters, segment
 from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject
 
 __all__ = ["Candidate", "confidence", "detect", "name_instances", "yaw_quaternion"]
 
+EXPLAINED = 0.012
+"""A point within this distance of a fitted model's surface is explained by it (m)."""
+MIN_FIT = 0.6
+"""Least fit score (explained share x depth consistency) to accept a catalogue label."""
+SURE_FIT = 0.85
+"""A fit this good accepts a label the classifier gives at least :data:`MIN_PROB_FIT`."""
+MIN_PROB = 0.2
+MIN_PROB_FIT = 0.03
+CANDIDATES = 3
+"""Catalogue labels tried per cluster at most (the likeliest)."""
+MAX_DEPTH = 2
+"""How many times what a model leaves unexplained is segmented again."""
+UNKNOWN_MIN_SIZE = 0.025
+"""An unknown object is reported when its footprint's long side and its top reach this (m)."""
+
 
 @dataclass
 class Candidate:
-    """One hypothesised object before thresholding.
+    """One hypothesised catalogue object before thresholding.
 
     Attributes
     ----------
@@ -38,13 +65,28 @@ class Candidate:
         Catalogue label (no instance suffix).
     clusters : list of Cluster
     fit : Fit
+    probability : float
+        The classifier's probability of ``label`` (the largest over the clusters).
     support : Support or None
+    refit : bool
+        The clusters changed since the fit (fragments joined, unexplained points removed).
+    score : float
+        Fit score of the fit (share of the points explained x depth consistency).
     """
 
     label: str
     clusters: list[Cluster]
     fit: Fit
+    probability: float = 1.0
     support: Support | None = None
+    refit: bool = False
+    score: float = 0.0
+
+
+@dataclass
+class _Unknown:
+    clusters: list[Cluster] = field(default_factory=list)
+    probability: float = 0.0
 
 
 def yaw_quaternion(yaw: float) -> np.ndarray:
@@ -66,18 +108,6 @@ def confidence(support: Support, fit: Fit) -> float:
     return float(consistent * seen * inliers)
 
 
-def _plausible(label: str, points: np.ndarray) -> bool:
-    """Whether a cluster's footprint and height could belong to the object (at most a bit more).
-
-    Colour alone names a cluster; this only rejects clusters that are far too big (a grey robot
-    link whose tint drifts towards the ring's, say).
-    """
-    (_, _), (a, b), _ = cv2.minAreaRect((points[:, :2] * 1000.0).astype(np.float32))
-    w, d, h = model_for(label).size
-    reach = np.hypot(w, d)
-    return max(a, b) / 1000.0 < 1.25 * reach and float(np.ptp(points[:, 2])) < h + 0.02
-
-
 def _observed(clusters: list[Cluster], n_cameras: int) -> list[np.ndarray]:
     """Points of some clusters grouped by camera: a list of arrays (N_c, 3), one per camera."""
     return [
@@ -86,13 +116,26 @@ def _observed(clusters: list[Cluster], n_cameras: int) -> list[np.ndarray]:
     ]
 
 
+def _distance(label: str, fit: Fit, points: np.ndarray) -> np.ndarray:
+    """Distance of each point (N, 3) to a fitted model's surface points (inf beyond 5 cm)."""
+    local = (points - fit.position) @ fit.rotation
+    d, _ = _model_tree(model_for(label).label).query(local, distance_upper_bound=0.05)
+    return d
+
+
+_TREES: dict[str, cKDTree] = {}
+
+
+def _model_tree(label: str) -> cKDTree:
+    if label not in _TREES:
+        _TREES[label] = cKDTree(point_model(label).points)
+    return _TREES[label]
+
+
 def _explains(a: Candidate, b: Candidate) -> bool:
     """Whether most of ``a``'s points lie on ``b``'s fitted model (within 1.5 cm)."""
-    pm = point_model(b.label)
-    model = pm.points @ rot_z(b.fit.yaw).T + b.fit.position
     pts = np.vstack([c.points for c in a.clusters])[::7]
-    dist, _ = cKDTree(model).query(pts, distance_upper_bound=0.015)
-    return bool(np.mean(np.isfinite(dist)) > 0.5)
+    return bool(np.mean(_distance(b.label, b.fit, pts) < 0.015) > 0.5)
 
 
 def _groups(cands: list[Candidate], reach: float) -> list[list[Candidate]]:
@@ -119,21 +162,23 @@ def _groups(cands: list[Candidate], reach: float) -> list[list[Candidate]]:
     return [[c for i, c in enumerate(cands) if root(i) == r] for r in roots]
 
 
-def _merge(
-    cands: list[Candidate], cameras: list[Camera], table_z: float, depths: list[np.ndarray]
-) -> list[Candidate]:
-    """Join candidates of one label whose fitted centres are closer than the object could be."""
+def _merge(cands: list[Candidate], cameras: list[Camera], table_z: float,
+           depths: list[np.ndarray]) -> list[Candidate]:
+    """Join candidates of one label whose fits are one object, refit on their union."""
     out: list[Candidate] = []
     for label in sorted({c.label for c in cands}):
         group = [c for c in cands if c.label == label]
         w, d, _ = model_for(label).size
         for members in _groups(group, 0.6 * min(w, d)):
-            if len(members) == 1:
+            if len(members) == 1 and not members[0].refit:
                 out.append(members[0])
                 continue
             clusters = [c for m in members for c in m.clusters]
-            fit = fit_pose(label, _observed(clusters, len(cameras)), cameras, table_z, depths)
-            out.append(Candidate(label, clusters, fit))
+            best = max(members, key=lambda m: sum(len(c.points) for c in m.clusters))
+            fit = fit_pose(label, _observed(clusters, len(cameras)), cameras, table_z, depths,
+                           init=best.fit if len(members) == 1 or best.score >= 0.8 else None)
+            out.append(Candidate(label, clusters, fit, max(m.probability for m in members),
+                                 score=best.score))
     return out
 
 
@@ -148,13 +193,161 @@ def name_instances(objects: list[DetectedObject]) -> list[DetectedObject]:
     return objects
 
 
+class _Detector:
+    """One detection run over a set of frames."""
+
+    def __init__(self, frames: list[Frame], classifier: Classifier, table_z: float) -> None:
+        self.frames = frames
+        self.cameras = [f.camera for f in frames]
+        self.depths = [f.image.depth for f in frames]
+        self.table_z = table_z
+        self.clf = classifier
+        self.known = [c for c in classifier.classes if c in OBJECTS]
+
+    def probabilities(self, clusters: list[Cluster]) -> list[dict[str, float]]:
+        if not clusters:
+            return []
+        pairs = [cluster_features(self.frames[c.camera], c) for c in clusters]
+        probs = self.clf.probabilities(np.stack([p[0] for p in pairs]),
+                                       np.stack([p[1] for p in pairs]))
+        return [dict(zip(self.clf.classes, map(float, row), strict=True)) for row in probs]
+
+    def try_label(self, label: str, cluster: Cluster) -> tuple[Fit, float, np.ndarray]:
+        """Fit ``label`` to one cluster: the fit, its score, and which points it explains."""
+        fit = fit_pose(label, _observed([cluster], len(self.cameras)), self.cameras,
+                       self.table_z, self.depths)
+        near = _distance(label, fit, cluster.points) < EXPLAINED
+        consistency = verify(label, fit.position, fit.rotation, self.depths,
+                             self.cameras).consistency
+        return fit, float(np.mean(near) * consistency), near
+
+    def decide(self, cluster: Cluster, probs: dict[str, float]):
+        """A Candidate with the points it leaves unexplained, or ``unknown`` / ``background``."""
+        ranked = sorted(self.known, key=lambda k: -probs[k])[:CANDIDATES]
+        best = None
+        for label in ranked:
+            p = probs[label]
+            if p < MIN_PROB_FIT:
+                break
+            fit, score, near = self.try_label(label, cluster)
+            accept = score >= MIN_FIT and (p >= MIN_PROB or score >= SURE_FIT)
+            if accept and (best is None or np.sqrt(p) * score > np.sqrt(best[1]) * best[2]):
+                best = (label, p, score, fit, near)
+            if accept and p >= 0.8 and score >= 0.75:
+                break  # the image and the geometry agree: no need to try the others
+        if best is None:
+            return UNKNOWN if probs[UNKNOWN] >= probs[BACKGROUND] else BACKGROUND, None
+        label, p, score, fit, near = best
+        mine = Cluster(cluster.camera, cluster.pixels[near], cluster.points[near])
+        rest = Cluster(cluster.camera, cluster.pixels[~near], cluster.points[~near])
+        return Candidate(label, [mine], fit, p, refit=bool(np.mean(near) < 0.95),
+                         score=score), rest
+
+    def leftovers(self, rest: Cluster) -> list[Cluster]:
+        """What a model did not explain, segmented again."""
+        if rest is None or len(rest.pixels) < MIN_PIXELS:
+            return []
+        frame = self.frames[rest.camera]
+        return region_clusters(frame, rest.mask(frame.above.shape))
+
+    def owner(self, cands: list[Candidate], cluster: Cluster,
+              share: float = 0.6) -> Candidate | None:
+        """The accepted object whose fitted model explains most of a cluster, if any."""
+        pts = cluster.points[::3]
+        for c in cands:
+            if np.mean(_distance(c.label, c.fit, pts) < 0.015) > share:
+                return c
+        return None
+
+    def run(self, clusters: list[Cluster]) -> tuple[list[Candidate], list[_Unknown]]:
+        """Decide every cluster, camera by camera: a cluster of a later camera that an object
+        found in an earlier one explains joins it without a fit of its own."""
+        cands: list[Candidate] = []
+        unknown: list[tuple[Cluster, float]] = []
+        for cam in sorted({c.camera for c in clusters}):
+            todo = []
+            for cl in (c for c in clusters if c.camera == cam):
+                owner = self.owner(cands, cl, 0.8) if cam > 0 else None
+                if owner is not None:
+                    owner.clusters.append(cl)
+                    owner.refit = True
+                else:
+                    todo.append(cl)
+            self.decide_all(todo, cands, unknown)
+        return self.absorb(cands, unknown)
+
+    def decide_all(self, clusters: list[Cluster], cands: list[Candidate],
+                   unknown: list[tuple[Cluster, float]]) -> None:
+        queue = [(c, 0) for c in clusters]
+        while queue:
+            batch, queue = queue, []
+            for (cl, level), probs in zip(batch, self.probabilities([c for c, _ in batch]),
+                                          strict=True):
+                out, rest = self.decide(cl, probs)
+                if isinstance(out, Candidate):
+                    cands.append(out)
+                    if level < MAX_DEPTH:
+                        queue += [(c, level + 1) for c in self.leftovers(rest)]
+                elif out == UNKNOWN:
+                    unknown.append((cl, probs[UNKNOWN] / max(1e-9, probs[UNKNOWN]
+                                                             + probs[BACKGROUND])))
+
+    def absorb(self, cands: list[Candidate], unknown: list[tuple[Cluster, float]]):
+        """Unknown clusters that an accepted object's model explains join that object."""
+        left: list[_Unknown] = []
+        for cl, p in unknown:
+            owner = self.owner(cands, cl)
+            if owner is not None:
+                owner.clusters.append(cl)
+                owner.refit = True
+            else:
+                left.append(_Unknown([cl], p))
+        return cands, left
+
+
+def _merge_unknown(items: list[_Unknown], gap: float = 0.01) -> list[_Unknown]:
+    """Unknown clusters (of any camera) whose points come within ``gap`` are one object."""
+    out: list[_Unknown] = []
+    for it in items:
+        pts = np.vstack([c.points for c in it.clusters])
+        for o in out:
+            other = np.vstack([c.points for c in o.clusters])
+            d, _ = cKDTree(other).query(pts[::5], distance_upper_bound=gap)
+            if np.isfinite(d).any():
+                o.clusters += it.clusters
+                o.probability = max(o.probability, it.probability)
+                break
+        else:
+            out.append(_Unknown(list(it.clusters), it.probability))
+    return out
+
+
+def _unknown_object(item: _Unknown, table_z: float) -> DetectedObject | None:
+    """An ``unknown`` detection: the box around the points standing on the table."""
+    pts = np.vstack([c.points for c in item.clusters])
+    (cx, cy), (a, b), angle = cv2.minAreaRect((pts[:, :2] * 1000.0).astype(np.float32))
+    top = float(np.percentile(pts[:, 2], 98))
+    low = float(np.percentile(pts[:, 2], 2))
+    bottom = table_z if low - table_z < 0.02 else low
+    height = top - bottom
+    if max(a, b) / 1000.0 < UNKNOWN_MIN_SIZE or height < UNKNOWN_MIN_SIZE * 0.6:
+        return None
+    pos = np.array([cx / 1000.0, cy / 1000.0, (top + bottom) / 2])
+    return DetectedObject(UNKNOWN, pos, yaw_quaternion(np.radians(angle)),
+                          np.array([a / 1000.0, b / 1000.0, height]), item.probability,
+                          "vision")
+
+
 def detect(
     images: list[RGBDImage],
     threshold: float = CONFIDENCE_THRESHOLD,
     table_prior: float = 0.0,
     keep_all: bool = False,
+    arm=None,
+    classifier: Classifier | None = None,
+    unknown: bool = True,
 ) -> list[DetectedObject]:
-    """Detect, label and localise catalogue objects in calibrated RGB-D frames.
+    """Detect, label and localise objects in calibrated RGB-D frames.
 
     Parameters
     ----------
@@ -163,35 +356,39 @@ def detect(
     threshold : float
         Detections with a lower confidence are dropped.
     table_prior : float
-        Expected table height (m).
+        Known table height (m).
     keep_all : bool
         Keep low-confidence detections too (for diagnostics).
+    arm : ArmModel, optional
+        The arm at its measured joint angles (:func:`~core.perception.selffilter.arm_model`).
+    classifier : Classifier, optional
+        Default: the shipped weights.
+    unknown : bool
+        Report objects the catalogue does not know as ``unknown``.
 
     Returns
     -------
     list of DetectedObject
         ``source="vision"``; instance-suffixed labels; canonical orientations for symmetric
-        objects; the catalogue size of the fitted model.
+        objects; the catalogue size of the fitted model (the measured box for ``unknown``).
     """
-    cameras = [im.camera for im in images]
-    clusters, table_z = segment(images, table_prior)
-    depths = [im.depth for im in images]
-    cands: list[Candidate] = []
-    for cl in clusters:
-        label = cl.colour
-        if label == NEUTRAL or not _plausible(label, cl.points):
-            continue
-        fit = fit_pose(label, _observed([cl], len(cameras)), cameras, table_z, depths)
-        cands.append(Candidate(label, [cl], fit))
-    cands = _merge(cands, cameras, table_z, depths)
+    frames, clusters = segment(images, table_prior, arm)
+    det = _Detector(frames, classifier or default_classifier(), table_prior)
+    cands, unknowns = det.run(clusters)
+    cands = _merge(cands, det.cameras, table_prior, det.depths)
     found: list[DetectedObject] = []
     for c in cands:
-        c.support = verify(c.label, c.fit.position, c.fit.yaw, depths, cameras)
+        c.support = verify(c.label, c.fit.position, c.fit.rotation, det.depths, det.cameras)
         conf = confidence(c.support, c.fit)
         if conf < threshold and not keep_all:
             continue
         m = model_for(c.label)
-        yaw = canonical_yaw(c.fit.yaw, m.symmetry)
-        found.append(DetectedObject(c.label, c.fit.position, yaw_quaternion(yaw), m.size,
-                                    confidence=conf, source="vision"))
+        q = canonical_quaternion(c.fit.quaternion, m.symmetry)
+        found.append(DetectedObject(c.label, c.fit.position, q, m.size, confidence=conf,
+                                    source="vision"))
+    if unknown:
+        for item in _merge_unknown(unknowns):
+            obj = _unknown_object(item, table_prior)
+            if obj is not None and (obj.confidence >= threshold or keep_all):
+                found.append(obj)
     return name_instances(found)

@@ -15,8 +15,11 @@ import numpy as np
 import pybullet as p
 
 from core.objects import ObjectModel, model_for
+from core.objects.appearance import Look
+from core.robot.visuals import load_texture, object_mesh, shaft_meshes, visual_shape
 
-__all__ = ["FRICTION", "PARTICLE_MASS", "PARTICLE_RADIUS", "spawn_object", "spawn_particles"]
+__all__ = ["FRICTION", "PARTICLE_MASS", "PARTICLE_RADIUS", "paint", "spawn_object",
+           "spawn_particles"]
 
 FRICTION = 1.0
 """Lateral friction coefficient of every object (the fingers use a higher one)."""
@@ -83,7 +86,13 @@ def _frustum(r0: float, r1: float, height: float, n: int = 24) -> list[list[floa
     return np.vstack([bottom, top]).tolist()
 
 
-def _arrays(parts: list[dict], rgba, client: int) -> tuple[int, int]:
+def paint(client: int, body: int, link: int, image: np.ndarray) -> None:
+    """Texture one link of a body with an RGB image, shape (H, W, 3) uint8."""
+    p.changeVisualShape(body, link, textureUniqueId=load_texture(client, image),
+                        rgbaColor=(1, 1, 1, 1), physicsClientId=client)
+
+
+def _arrays(parts: list[dict], rgba, client: int, visual: bool = True) -> tuple[int, int]:
     kinds = [q["type"] for q in parts]
     radii = [q.get("radius", 0.0) for q in parts]
     halves = [q.get("half", (0, 0, 0)) for q in parts]
@@ -93,6 +102,8 @@ def _arrays(parts: list[dict], rgba, client: int) -> tuple[int, int]:
     col = p.createCollisionShapeArray(kinds, radii=radii, halfExtents=halves, lengths=lengths,
                                       collisionFramePositions=pos,
                                       collisionFrameOrientations=orn, physicsClientId=client)
+    if not visual:
+        return col, -1
     extra = {}
     if len(parts) <= _MAX_COLOURED:  # PyBullet 3.2.7 crashes on longer rgbaColors lists
         extra["rgbaColors"] = [q.get("rgba") or rgba for q in parts]
@@ -102,7 +113,7 @@ def _arrays(parts: list[dict], rgba, client: int) -> tuple[int, int]:
     return col, vis
 
 
-def spawn_object(client: int, label: str, position, quaternion) -> int:
+def spawn_object(client: int, label: str, position, quaternion, look: Look | None = None) -> int:
     """Create one catalogue object as a dynamic PyBullet body.
 
     Parameters
@@ -115,6 +126,9 @@ def spawn_object(client: int, label: str, position, quaternion) -> int:
         Bounding-box centre in the world frame (m).
     quaternion : array_like, shape (4,)
         Orientation ``[x, y, z, w]``.
+    look : Look, optional
+        Shade and texture (:func:`core.objects.appearance.draw_look`); None renders the flat
+        catalogue colour.
 
     Returns
     -------
@@ -123,16 +137,20 @@ def spawn_object(client: int, label: str, position, quaternion) -> int:
     """
     model = model_for(label)
     parts = _shapes(model)
-    col, vis = _arrays(parts, model.rgba, client)
+    col, _ = _arrays(parts, model.rgba, client, visual=False)
+    vis = visual_shape(client, object_mesh(model), (1, 1, 1, 1) if look else model.rgba)
     kw = dict(baseMass=model.mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
               basePosition=list(map(float, position)),
               baseOrientation=list(map(float, quaternion)), physicsClientId=client)
     if model.shape == "station":
-        kw.update(_station_links(client, model))
+        kw.update(_station_links(client, model, textured=look is not None))
     # single rigid bodies in maximal coordinates are several times cheaper to simulate
     body = p.createMultiBody(useMaximalCoordinates=model.shape != "station", **kw)
-    if len(parts) > _MAX_COLOURED:
-        p.changeVisualShape(body, -1, rgbaColor=model.rgba, physicsClientId=client)
+    if look is not None:
+        paint(client, body, -1, look.texture)
+        if "shaft" in look.parts:
+            for link in range(p.getNumJoints(body, physicsClientId=client)):
+                paint(client, body, link, look.parts["shaft"])
     for link in range(-1, p.getNumJoints(body, physicsClientId=client)):
         mu = FRICTION if link < 0 else SHAFT_FRICTION
         p.changeDynamics(body, link, lateralFriction=mu, spinningFriction=0.002,
@@ -141,7 +159,7 @@ def spawn_object(client: int, label: str, position, quaternion) -> int:
     return body
 
 
-def _station_links(client: int, model: ObjectModel) -> dict:
+def _station_links(client: int, model: ObjectModel, textured: bool = False) -> dict:
     """The shaft (cylinder) and its chamfered top (convex frustum mesh) as fixed links."""
     prm = model.params
     h = model.size[2]
@@ -152,13 +170,12 @@ def _station_links(client: int, model: ObjectModel) -> dict:
     rgba = prm.get("shaft_rgba", model.rgba)
     shaft_col = p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=hs,
                                        physicsClientId=client)
-    shaft_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=r, length=hs, rgbaColor=rgba,
-                                    physicsClientId=client)
     cone_col = p.createCollisionShape(p.GEOM_MESH, vertices=_frustum(r, top, hc),
                                       physicsClientId=client)
-    cone_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=(r + top) / 2, length=hc,
-                                   visualFramePosition=(0, 0, hc / 2), rgbaColor=rgba,
-                                   physicsClientId=client)
+    shaft_mesh, cone_mesh = shaft_meshes(model)
+    colour = (1, 1, 1, 1) if textured else rgba
+    shaft_vis = visual_shape(client, shaft_mesh, colour)
+    cone_vis = visual_shape(client, cone_mesh, colour)
     z_shaft = -h / 2 + hb + hs / 2
     return dict(linkMasses=[0.05, 0.01], linkCollisionShapeIndices=[shaft_col, cone_col],
                 linkVisualShapeIndices=[shaft_vis, cone_vis],

@@ -40,23 +40,35 @@ class ObjectPlacement:
         Rotation about the world z axis (rad).
     particles : int
         Number of pour particles spawned inside (containers only).
+    orientation : ndarray, shape (4,), optional
+        A full orientation ``[x, y, z, w]`` (an object lying on its side); it replaces ``yaw``,
+        and a 2-D position rests the rotated bounding box on the table.
     """
 
     label: str
     position: np.ndarray
     yaw: float = 0.0
     particles: int = 0
+    orientation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.position, dtype=float).reshape(-1)
+        if self.orientation is not None:
+            q = np.asarray(self.orientation, dtype=float).reshape(4)
+            self.orientation = q / np.linalg.norm(q)
         if pos.shape[0] == 2:
-            pos = np.append(pos, model_for(self.label).size[2] / 2)
+            size = np.asarray(model_for(self.label).size, dtype=float)
+            x, y, z, w = self.quaternion
+            row = np.array([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)])
+            pos = np.append(pos, float(np.abs(row) @ size) / 2)  # half the extent along z
         self.position = pos.reshape(3)
         self.yaw = float(self.yaw)
 
     @property
     def quaternion(self) -> np.ndarray:
         """Orientation ``[x, y, z, w]``, shape (4,)."""
+        if self.orientation is not None:
+            return np.array(self.orientation, dtype=float)
         return np.array([0.0, 0.0, np.sin(self.yaw / 2), np.cos(self.yaw / 2)])
 
 

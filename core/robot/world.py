@@ -14,8 +14,9 @@ import pybullet as p
 import pybullet_data
 
 from core.objects import model_for
+from core.robot.appearance import Appearance, Rendering
 from core.robot.arm import HAND_LINK, Arm
-from core.robot.bodies import spawn_object, spawn_particles
+from core.robot.bodies import paint, spawn_object, spawn_particles
 from core.robot.control import GravityCompensation
 from core.robot.scenes import SceneSpec
 
@@ -34,6 +35,10 @@ class World:
         Seeds :attr:`rng` (the simulation itself is deterministic).
     gui : bool
         Open the PyBullet GUI instead of DIRECT mode.
+    appearance : str or Appearance
+        ``randomized`` (shades, textures, lights, camera calibration error and sensor noise
+        drawn per scene seed; :mod:`core.robot.appearance`) or ``clean`` (flat colours, default
+        light, exact cameras).
 
     Attributes
     ----------
@@ -43,6 +48,10 @@ class World:
         The Panda.
     bodies : dict of str to int
         Object label -> body id.
+    distractors : dict of str to int
+        Bodies that are not catalogue objects (clutter scenes), name -> body id.
+    rendering : Rendering
+        The current scene's drawn appearance; :meth:`render` renders through it.
     particles : dict of str to list of int
         Container label -> particle body ids spawned in it.
     controller : callable
@@ -51,7 +60,8 @@ class World:
         Simulated seconds since creation.
     """
 
-    def __init__(self, seed: int = 0, gui: bool = False) -> None:
+    def __init__(self, seed: int = 0, gui: bool = False,
+                 appearance: str | Appearance = "randomized") -> None:
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         c = self.client
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
@@ -67,8 +77,13 @@ class World:
         for link in range(-1, HAND_LINK - 1):
             p.setCollisionFilterPair(self.arm.body, self.table, link, -1, 0, physicsClientId=c)
         self.bodies: dict[str, int] = {}
+        self.distractors: dict[str, int] = {}
         self.particles: dict[str, list[int]] = {}
         self.scene: SceneSpec | None = None
+        self.seed = int(seed)
+        self.appearance = (appearance if isinstance(appearance, Appearance)
+                           else Appearance.named(appearance))
+        self.rendering: Rendering = self.appearance.draw((self.seed, 1, 0))
         self.time = 0.0
         self.controller: Callable[[World], None] = GravityCompensation()
         self._pre_step: list[Callable[[World], None]] = []
@@ -76,19 +91,30 @@ class World:
     # ------------------------------------------------------------------ scene
     def load_scene(self, spec: SceneSpec, settle: float = 0.3) -> dict[str, int]:
         """Spawn the scene's objects (and particles), let them settle; returns label -> body id."""
-        for body in list(self.bodies.values()):
+        for body in list(self.bodies.values()) + list(self.distractors.values()):
             p.removeBody(body, physicsClientId=self.client)
         for ids in self.particles.values():
             for b in ids:
                 p.removeBody(b, physicsClientId=self.client)
-        self.bodies, self.particles = {}, {}
+        self.bodies, self.particles, self.distractors = {}, {}, {}
+        key = (self.seed, 1, 0) if spec.seed is None else (self.seed, 0, int(spec.seed))
+        self.rendering = self.appearance.draw(key)
+        table = self.rendering.table_texture()
+        if table is not None:
+            paint(self.client, self.table, -1, table)
         for o in spec.objects:
-            self.bodies[o.label] = spawn_object(self.client, o.label, o.position, o.quaternion)
+            self.bodies[o.label] = spawn_object(self.client, o.label, o.position, o.quaternion,
+                                                self.rendering.look(o.label))
+        for d in getattr(spec, "distractors", ()):  # clutter scenes: not catalogue objects
+            self.distractors[d.name] = d.spawn(self.client, self.rendering.look_of(d, d.name))
+        if getattr(spec, "arm_q", None) is not None:  # clutter scenes: the arm in view
+            self.arm.reset(np.asarray(spec.arm_q, dtype=float))
         for o in spec.objects:
             if o.particles:
                 self.particles[o.label] = spawn_particles(self.client, o.position, o.quaternion,
                                                           o.label, o.particles)
-        for b in list(self.bodies.values()) + [b for v in self.particles.values() for b in v]:
+        for b in [*self.bodies.values(), *self.distractors.values(),
+                  *(b for v in self.particles.values() for b in v)]:
             # resting bodies sleep (cheap) until something touches them
             p.changeDynamics(b, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
                              physicsClientId=self.client)
@@ -110,6 +136,22 @@ class World:
             out.append({"label": label, "position": pos.tolist(), "quaternion": quat.tolist(),
                         "size": list(model_for(label).size)})
         return out
+
+    def distractors_truth(self) -> list[dict]:
+        """Ground truth of the non-catalogue bodies: ``[{name, position, quaternion, size}]``."""
+        out = []
+        for spec in getattr(self.scene, "distractors", ()):
+            pos, quat = p.getBasePositionAndOrientation(self.distractors[spec.name],
+                                                        physicsClientId=self.client)
+            out.append({"name": spec.name, "position": list(pos), "quaternion": list(quat),
+                        "size": list(spec.size)})
+        return out
+
+    def render(self, camera, segmentation: bool = False):
+        """One frame of a calibrated camera as the scene's sensor sees it (noise, light,
+        calibration error): ``(rgb (H, W, 3) uint8, depth (H, W) m)``; see
+        :meth:`core.robot.appearance.Rendering.render`."""
+        return self.rendering.render(self.client, camera, segmentation)
 
     def particle_positions(self, label: str) -> np.ndarray:
         """Positions of the particles spawned in ``label``, shape (n, 3)."""
