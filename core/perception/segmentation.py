@@ -166,9 +166,10 @@ def _table_plane(points: np.ndarray, prior: float) -> tuple[np.ndarray, np.ndarr
 def level_camera(image: RGBDImage, table_z: float = 0.0) -> tuple[RGBDImage, float]:
     """Correct a camera's calibration so that the table it sees is the plane ``z = table_z``.
 
-    The plane is fitted to the lifted points near ``table_z``; the camera is turned about a point
-    of the plane by the smallest rotation that levels it and moved along z onto it. Tilt and
-    height errors of the calibration vanish; an error of the rotation about the vertical and of
+    The plane is fitted to the lifted points near ``table_z``; the camera is turned about its
+    own centre by the smallest rotation that levels the plane (a rotation error of the camera is
+    a rotation about its centre), then moved along z onto the table. Tilt errors of the
+    calibration and its height error vanish; an error of the rotation about the vertical and of
     the horizontal position remains (a flat table cannot show it).
 
     Returns
@@ -186,10 +187,12 @@ def level_camera(image: RGBDImage, table_z: float = 0.0) -> tuple[RGBDImage, flo
         return image, 0.0
     normal, centre, spread = plane
     Rc = _rotation_between(normal, np.array([0.0, 0.0, 1.0]))
-    level = np.array([centre[0], centre[1], table_z])
+    eye = np.asarray(cam.eye, dtype=float)
+    lift_z = table_z - float((Rc @ (centre - eye) + eye)[2])
+    shift = np.array([0.0, 0.0, lift_z])
 
     def move(x) -> tuple[float, float, float]:
-        return tuple(float(v) for v in Rc @ (np.asarray(x, dtype=float) - centre) + level)
+        return tuple(float(v) for v in Rc @ (np.asarray(x, dtype=float) - eye) + eye + shift)
 
     fixed = replace(cam, eye=move(cam.eye), target=move(cam.target),
                     up=tuple(float(v) for v in Rc @ np.asarray(cam.up, dtype=float)), _cache={})
@@ -210,7 +213,8 @@ def _subsampled(cam: Camera, k: int) -> Camera:
 
 
 def prepare(image: RGBDImage, index: int, table_z: float = 0.0, arm=None) -> Frame:
-    """Level the camera on the table, lift the frame, mark the object pixels.
+    """Level the camera on the table, check it against the arm, lift the frame, mark the
+    object pixels.
 
     Parameters
     ----------
@@ -221,17 +225,35 @@ def prepare(image: RGBDImage, index: int, table_z: float = 0.0, arm=None) -> Fra
         Known table height (m).
     arm : ArmModel, optional
         The arm at its measured joint angles (:func:`~core.perception.selffilter.arm_model`);
-        its points are not object points.
+        its points are not object points, and they correct the camera's rotation about the
+        vertical and its horizontal offset (:func:`~core.perception.calibration.refine_camera`).
     """
     image, spread = level_camera(image, table_z)
+    points, above, on_arm = _objects(image, table_z, spread, arm)
+    surface = getattr(arm, "surface", None)
+    if surface is not None and on_arm is not None:
+        from core.perception.calibration import refine_camera
+
+        cam, report = refine_camera(image.camera, on_arm, surface)
+        if report["used"]:
+            image = RGBDImage(image.rgb, image.depth, cam)
+            points, above, _ = _objects(image, table_z, spread, arm)
+    height = points[:, :, 2] - np.float32(table_z)
+    return Frame(image, index, points, height, above, spread)
+
+
+def _objects(image: RGBDImage, table_z: float, spread: float, arm):
+    """Lifted points (H, W, 3), object pixels (H, W) and the arm's points (N, 3) or None."""
     points = lift(image.depth, image.camera)
     height = points[:, :, 2] - np.float32(table_z)
     above = np.nan_to_num(height, nan=-1.0) > max(MIN_HEIGHT, 4.0 * spread)
+    on_arm = None
     if arm is not None:
         v, u = np.nonzero(above)
         inside = arm.contains(points[v, u])
         above[v[inside], u[inside]] = False
-    return Frame(image, index, points, height, above, spread)
+        on_arm = points[v[inside], u[inside]].astype(np.float64)
+    return points, above, on_arm
 
 
 def region_clusters(frame: Frame, mask: np.ndarray) -> list[Cluster]:

@@ -15,6 +15,8 @@ import numpy as np
 import pybullet as p
 from scipy.spatial import ConvexHull
 
+from core.perception.calibration import ArmSurface, arm_surface
+
 __all__ = ["MARGIN", "ArmModel", "arm_model"]
 
 MARGIN = 0.015
@@ -62,10 +64,13 @@ class ArmModel:
         World-frame facet planes of each hull (outward unit normals).
     spheres : ndarray, shape (L, 4)
         Bounding sphere (centre, radius) of each hull, for a quick rejection.
+    surface : ArmSurface or None
+        The arm's drawn surface (:mod:`~core.perception.calibration`), to check the cameras.
     """
 
     planes: list[np.ndarray]
     spheres: np.ndarray
+    surface: ArmSurface | None = None
 
     def contains(self, points: np.ndarray, margin: float = MARGIN) -> np.ndarray:
         """Which of ``points`` (N, 3) lie within ``margin`` of a hull, bool (N,)."""
@@ -107,4 +112,4 @@ def arm_model(world) -> ArmModel | None:
             n = eqs[:, :3] @ R.T
             planes.append(np.column_stack([n, eqs[:, 3] - n @ t]))
             spheres.append([*(R @ centre + t), radius])
-    return ArmModel(planes, np.asarray(spheres).reshape(-1, 4))
+    return ArmModel(planes, np.asarray(spheres).reshape(-1, 4), arm_surface(world))
