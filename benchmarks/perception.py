@@ -74,6 +74,12 @@ def rotation_error_deg(q_est, q_true, symmetry: str) -> float:
     return best
 
 
+def _base(label: str) -> str:
+    """A detection's label without its instance suffix (``unknown_2`` -> ``unknown``)."""
+    head, sep, tail = label.rpartition("_")
+    return head if sep and tail.isdigit() and head == "unknown" else base_label(label)
+
+
 def match(dets, truth: list[dict], distractors: list[dict], visible: dict) -> list[dict]:
     """One row per truth body (catalogue object or distractor) and per unmatched detection."""
     bodies = [("object", t["label"], t) for t in truth] + [("distractor", d["name"], d)
@@ -82,7 +88,7 @@ def match(dets, truth: list[dict], distractors: list[dict], visible: dict) -> li
     for i, (kind, name, t) in enumerate(bodies):
         for j, d in enumerate(dets):
             dist = float(np.linalg.norm(d.position - np.asarray(t["position"])))
-            same = kind == "object" and base_label(d.label) == base_label(name)
+            same = kind == "object" and _base(d.label) == base_label(name)
             cost[i, j] = dist + (0.0 if same else LABEL_COST)
     pairs = {}
     if len(bodies) and len(dets):
@@ -100,14 +106,14 @@ def match(dets, truth: list[dict], distractors: list[dict], visible: dict) -> li
         if j is not None:
             d = dets[j]
             dist = float(np.linalg.norm(d.position - np.asarray(t["position"])))
-            row["detected_as"] = base_label(d.label)
-            if kind == "object" and base_label(d.label) == base_label(name) and dist < GATE:
+            row["detected_as"] = _base(d.label)
+            if kind == "object" and _base(d.label) == base_label(name) and dist < GATE:
                 row.update(found=True, confidence=round(d.confidence, 3),
                            pos_err_mm=1000 * dist,
                            rot_err_deg=rotation_error_deg(d.quaternion, t["quaternion"],
                                                           model_for(name).symmetry))
         out.append(row)
-    out += [{"kind": "spurious", "label": base_label(d.label)}
+    out += [{"kind": "spurious", "label": _base(d.label)}
             for j, d in enumerate(dets) if j not in used]
     return out
 

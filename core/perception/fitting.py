@@ -259,9 +259,10 @@ def _yaws(model, rest: RestingPose, angle: float, long: float,
           short: float) -> tuple[list[float], bool]:
     """Yaw hypotheses for one resting pose, and whether the yaw is free at all.
 
-    The object's longer footprint axis goes along the rectangle's long side (both ways round when
-    the footprint or the rectangle is nearly square); the half turn is added unless the object's
-    symmetry makes it look the same.
+    The object's footprint axes are laid along the rectangle's sides both ways round, keeping
+    the ways whose footprint can hold the observed rectangle (a partial view is smaller than the
+    object, never larger, up to 1.5 cm); the half turn is added unless the object's symmetry makes
+    it look the same.
     """
     symmetry = model.symmetry
     vertical = rest.name in ("upright", "upside_down")
@@ -270,11 +271,33 @@ def _yaws(model, rest: RestingPose, angle: float, long: float,
     ex, ey = (np.abs(quat_to_rot(rest.quaternion)) @ np.asarray(model.size, dtype=float))[:2]
     if vertical and symmetry == "z4":
         return ([angle] if long - short < 0.02 else [angle, angle + np.pi / 4]), True
-    base = angle if ex >= ey else angle - np.pi / 2
-    yaws = [base] + ([base + np.pi / 2] if abs(ex - ey) < 0.015 or long - short < 0.01 else [])
+    # the object's x axis along the long side (yaw = angle) or across it (angle - pi/2)
+    fits = [(angle, ex, ey), (angle - np.pi / 2, ey, ex)]
+    yaws = [y for y, a, b in fits if long <= a + 0.015 and short <= b + 0.015]
+    if not yaws:
+        yaws = [y for y, _, _ in fits]
     if vertical and symmetry == "z2":
         return yaws, True
     return yaws + [y + np.pi for y in yaws], True
+
+
+def _start(model, rest: RestingPose, yaw: float, points: np.ndarray, centre: np.ndarray,
+           cameras: list[Camera], top: float, table_z: float) -> np.ndarray:
+    """Initial centre of a hypothesis: the observed points are the object's near side, so its
+    centre lies half the object's depth behind their nearest point, seen from the cameras; it
+    rests on the table unless the points start higher (an apple on the plate)."""
+    eye = np.mean([np.asarray(c.eye)[:2] for c in cameras], axis=0)
+    view = centre - eye
+    view /= max(np.linalg.norm(view), 1e-9)
+    R = rot_z(yaw) @ quat_to_rot(rest.quaternion)
+    extent = np.abs(R[:2]) @ np.asarray(model.size, dtype=float)  # world x, y extents
+    depth = float(np.abs(view) @ extent)
+    along = points[:, :2] @ view
+    c = centre + view * (float(along.min()) + depth / 2 - float(centre @ view))
+    h = rest.height
+    standing = np.percentile(points[:, 2], 2) - table_z < 0.02  # not on top of something
+    return np.array([c[0], c[1], table_z + h / 2 if standing else max(table_z + h / 2,
+                                                                        top - h / 2)])
 
 
 def _plausible(label: str, heights: np.ndarray) -> list[RestingPose]:
@@ -349,11 +372,10 @@ def fit_pose(
     for rest in poses:
         if rest.name == "upside_down" and "upright" in names:
             continue  # the same outline as upright: tried at the upright fits below
-        h = rest.height
-        start = np.array([centre[0], centre[1], max(table_z + h / 2, top - h / 2)])
-        z_min = table_z + h / 2 - 0.003
+        z_min = table_z + rest.height / 2 - 0.003
         yaws, free = _yaws(m, rest, angle, long, short)
         for y in yaws:
+            start = _start(m, rest, y, allp, centre, cameras, top, table_z)
             f = _icp(label, start, rest, y, coarse, cameras, free, z_min, iterations=12)
             hyps.append((f, free, z_min))
             if rest.name == "upright" and flip is not None:

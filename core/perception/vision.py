@@ -37,20 +37,27 @@ from core.perception.models import point_model
 from core.perception.segmentation import MIN_PIXELS, Cluster, Frame, region_clusters, segment
 from core.perception.types import CONFIDENCE_THRESHOLD, DetectedObject
 
-__all__ = ["Candidate", "confidence", "detect", "name_instances", "yaw_quaternion"]
+__all__ = ["Candidate", "confidence", "detect", "name_instances", "required_fit",
+           "yaw_quaternion"]
 
-EXPLAINED = 0.012
-"""A point within this distance of a fitted model's surface is explained by it (m)."""
+EXPLAINED = 0.006
+"""A point within this distance of a fitted model's surface is explained by it (m): three
+standard deviations of the depth noise at 1.2 m."""
 MIN_FIT = 0.6
 """Least fit score (explained share x depth consistency) to accept a catalogue label."""
-SURE_FIT = 0.85
-"""A fit this good accepts a label the classifier gives at least :data:`MIN_PROB_FIT`."""
+SURE_FIT = 0.95
+"""A fit this good accepts a label the classifier gives at least :data:`MIN_PROB_FIT` (an object
+of a colour never trained on is still found by its shape)."""
 MIN_PROB = 0.2
 MIN_PROB_FIT = 0.03
 CANDIDATES = 3
 """Catalogue labels tried per cluster at most (the likeliest)."""
 MAX_DEPTH = 2
 """How many times what a model leaves unexplained is segmented again."""
+MIN_UNKNOWN = 0.3
+"""A cluster no catalogue model explains is ``unknown`` when the classifier gives ``unknown``
+at least this probability (or more than any catalogue label); otherwise it is taken for part of
+a catalogue object seen too little to fit, and dropped."""
 UNKNOWN_MIN_SIZE = 0.025
 """An unknown object is reported when its footprint's long side and its top reach this (m)."""
 
@@ -108,19 +115,28 @@ def confidence(support: Support, fit: Fit) -> float:
     return float(consistent * seen * inliers)
 
 
+def required_fit(p_label: float, p_unknown: float) -> float:
+    """Least fit score that accepts a catalogue label of probability ``p_label``.
+
+    :data:`MIN_FIT` when the classifier does not think the cluster is an unknown object, rising
+    to :data:`SURE_FIT` as it does (an object of a colour never trained on, say, can still be
+    taken for what its shape says, but only on near-perfect geometric evidence); below
+    :data:`MIN_PROB_FIT` a label is not tried at all.
+    """
+    if p_label < MIN_PROB_FIT:
+        return np.inf
+    doubt = p_unknown / max(p_unknown + p_label, 1e-9)
+    if p_label < MIN_PROB:
+        doubt = 1.0
+    return MIN_FIT + (SURE_FIT - MIN_FIT) * doubt
+
+
 def _observed(clusters: list[Cluster], n_cameras: int) -> list[np.ndarray]:
     """Points of some clusters grouped by camera: a list of arrays (N_c, 3), one per camera."""
     return [
         np.vstack([c.points for c in clusters if c.camera == k] or [np.empty((0, 3))])
         for k in range(n_cameras)
     ]
-
-
-def _distance(label: str, fit: Fit, points: np.ndarray) -> np.ndarray:
-    """Distance of each point (N, 3) to a fitted model's surface points (inf beyond 5 cm)."""
-    local = (points - fit.position) @ fit.rotation
-    d, _ = _model_tree(model_for(label).label).query(local, distance_upper_bound=0.05)
-    return d
 
 
 _TREES: dict[str, cKDTree] = {}
@@ -130,6 +146,29 @@ def _model_tree(label: str) -> cKDTree:
     if label not in _TREES:
         _TREES[label] = cKDTree(point_model(label).points)
     return _TREES[label]
+
+
+def _distance(label: str, fit: Fit, points: np.ndarray) -> np.ndarray:
+    """Distance of each point (N, 3) to a fitted model's surface samples (inf beyond 5 cm)."""
+    local = (points - fit.position) @ fit.rotation
+    d, _ = _model_tree(model_for(label).label).query(local, distance_upper_bound=0.05)
+    return d
+
+
+def _on_model(label: str, fit: Fit, points: np.ndarray) -> np.ndarray:
+    """Which points (N, 3) lie on a fitted model's surface, bool (N,).
+
+    Within :data:`EXPLAINED` of the nearest sample's tangent plane and 1 cm of the sample (or
+    within 4 mm of it outright, at edges where the nearest sample belongs to the other face).
+    """
+    pm = point_model(label)
+    local = (points - fit.position) @ fit.rotation
+    d, j = _model_tree(model_for(label).label).query(local, distance_upper_bound=0.05)
+    ok = np.isfinite(d)
+    plane = np.full(len(points), np.inf)
+    jj = j[ok]
+    plane[ok] = np.abs(np.einsum("ij,ij->i", local[ok] - pm.points[jj], pm.normals[jj]))
+    return (d < 0.004) | ((d < 0.010) & (plane < EXPLAINED))
 
 
 def _explains(a: Candidate, b: Candidate) -> bool:
@@ -196,7 +235,9 @@ def name_instances(objects: list[DetectedObject]) -> list[DetectedObject]:
 class _Detector:
     """One detection run over a set of frames."""
 
-    def __init__(self, frames: list[Frame], classifier: Classifier, table_z: float) -> None:
+    def __init__(self, frames: list[Frame], classifier: Classifier, table_z: float,
+                 trace: list | None = None) -> None:
+        self.trace = trace
         self.frames = frames
         self.cameras = [f.camera for f in frames]
         self.depths = [f.image.depth for f in frames]
@@ -216,7 +257,7 @@ class _Detector:
         """Fit ``label`` to one cluster: the fit, its score, and which points it explains."""
         fit = fit_pose(label, _observed([cluster], len(self.cameras)), self.cameras,
                        self.table_z, self.depths)
-        near = _distance(label, fit, cluster.points) < EXPLAINED
+        near = _on_model(label, fit, cluster.points)
         consistency = verify(label, fit.position, fit.rotation, self.depths,
                              self.cameras).consistency
         return fit, float(np.mean(near) * consistency), near
@@ -225,18 +266,30 @@ class _Detector:
         """A Candidate with the points it leaves unexplained, or ``unknown`` / ``background``."""
         ranked = sorted(self.known, key=lambda k: -probs[k])[:CANDIDATES]
         best = None
+        tried = {}
         for label in ranked:
             p = probs[label]
             if p < MIN_PROB_FIT:
                 break
             fit, score, near = self.try_label(label, cluster)
-            accept = score >= MIN_FIT and (p >= MIN_PROB or score >= SURE_FIT)
+            tried[label] = round(score, 3)
+            accept = score >= required_fit(p, probs[UNKNOWN])
             if accept and (best is None or np.sqrt(p) * score > np.sqrt(best[1]) * best[2]):
                 best = (label, p, score, fit, near)
             if accept and p >= 0.8 and score >= 0.75:
                 break  # the image and the geometry agree: no need to try the others
+        if self.trace is not None:
+            top = sorted(probs.items(), key=lambda kv: -kv[1])[:3]
+            self.trace.append({"camera": cluster.camera, "pixels": len(cluster.pixels),
+                               "centre": np.round(cluster.points.mean(axis=0), 3).tolist(),
+                               "probabilities": {k: round(v, 3) for k, v in top},
+                               "fits": tried, "label": best[0] if best else None,
+                               "cluster": cluster})
         if best is None:
-            return UNKNOWN if probs[UNKNOWN] >= probs[BACKGROUND] else BACKGROUND, None
+            strongest = max(probs[k] for k in self.known) if self.known else 0.0
+            unknown = probs[UNKNOWN] >= max(probs[BACKGROUND], min(strongest, MIN_UNKNOWN))
+            # a catalogue object seen too little to fit is neither reported nor called unknown
+            return UNKNOWN if unknown else BACKGROUND, None
         label, p, score, fit, near = best
         mine = Cluster(cluster.camera, cluster.pixels[near], cluster.points[near])
         rest = Cluster(cluster.camera, cluster.pixels[~near], cluster.points[~near])
@@ -255,7 +308,7 @@ class _Detector:
         """The accepted object whose fitted model explains most of a cluster, if any."""
         pts = cluster.points[::3]
         for c in cands:
-            if np.mean(_distance(c.label, c.fit, pts) < 0.015) > share:
+            if np.mean(_on_model(c.label, c.fit, pts)) > share:
                 return c
         return None
 
@@ -278,19 +331,28 @@ class _Detector:
 
     def decide_all(self, clusters: list[Cluster], cands: list[Candidate],
                    unknown: list[tuple[Cluster, float]]) -> None:
-        queue = [(c, 0) for c in clusters]
+        """Largest clusters first; before a cluster is decided, an object accepted earlier that
+        explains it takes it (the outer wall of a can whose inside was seen apart)."""
+        probs = self.probabilities(clusters)
+        queue = sorted(zip(clusters, probs, [0] * len(clusters), strict=True),
+                       key=lambda item: -len(item[0].pixels))
         while queue:
-            batch, queue = queue, []
-            for (cl, level), probs in zip(batch, self.probabilities([c for c, _ in batch]),
-                                          strict=True):
-                out, rest = self.decide(cl, probs)
-                if isinstance(out, Candidate):
-                    cands.append(out)
-                    if level < MAX_DEPTH:
-                        queue += [(c, level + 1) for c in self.leftovers(rest)]
-                elif out == UNKNOWN:
-                    unknown.append((cl, probs[UNKNOWN] / max(1e-9, probs[UNKNOWN]
-                                                             + probs[BACKGROUND])))
+            cl, pr, level = queue.pop(0)
+            owner = self.owner(cands, cl)
+            if owner is not None:
+                owner.clusters.append(cl)
+                owner.refit = True
+                continue
+            out, rest = self.decide(cl, pr)
+            if isinstance(out, Candidate):
+                cands.append(out)
+                if level < MAX_DEPTH:
+                    more = self.leftovers(rest)
+                    queue += list(zip(more, self.probabilities(more), [level + 1] * len(more),
+                                      strict=True))
+                    queue.sort(key=lambda item: -len(item[0].pixels))
+            elif out == UNKNOWN:
+                unknown.append((cl, pr[UNKNOWN] / max(1e-9, pr[UNKNOWN] + pr[BACKGROUND])))
 
     def absorb(self, cands: list[Candidate], unknown: list[tuple[Cluster, float]]):
         """Unknown clusters that an accepted object's model explains join that object."""
@@ -346,6 +408,7 @@ def detect(
     arm=None,
     classifier: Classifier | None = None,
     unknown: bool = True,
+    trace: list | None = None,
 ) -> list[DetectedObject]:
     """Detect, label and localise objects in calibrated RGB-D frames.
 
@@ -365,6 +428,9 @@ def detect(
         Default: the shipped weights.
     unknown : bool
         Report objects the catalogue does not know as ``unknown``.
+    trace : list, optional
+        Diagnostics: one dict per decided cluster is appended (its probabilities, the fit score
+        of each label tried, the label taken).
 
     Returns
     -------
@@ -373,7 +439,7 @@ def detect(
         objects; the catalogue size of the fitted model (the measured box for ``unknown``).
     """
     frames, clusters = segment(images, table_prior, arm)
-    det = _Detector(frames, classifier or default_classifier(), table_prior)
+    det = _Detector(frames, classifier or default_classifier(), table_prior, trace)
     cands, unknowns = det.run(clusters)
     cands = _merge(cands, det.cameras, table_prior, det.depths)
     found: list[DetectedObject] = []

@@ -60,6 +60,30 @@ DISTRACTORS: dict[str, tuple[str, tuple[float, float, float], tuple, str]] = {
 }
 
 
+def _swept(xs: np.ndarray, ys: np.ndarray, radii: np.ndarray, z: float, n: int = 16) -> Mesh:
+    """A tube through the centres (xs, ys, z) with the given radii, capped by its end rings."""
+    centres = np.column_stack([xs, ys, np.full(len(xs), z)])
+    tangent = np.gradient(centres, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    up = np.array([0.0, 0.0, 1.0])
+    side = np.cross(tangent, up)
+    a = np.linspace(0, 2 * np.pi, n + 1)
+    verts, norms, uvs = [], [], []
+    for i, (c, sd, r) in enumerate(zip(centres, side, radii, strict=True)):
+        for k, ang in enumerate(a):
+            nrm = np.cos(ang) * sd + np.sin(ang) * up
+            verts.append(c + r * nrm)
+            norms.append(nrm)
+            uvs.append((k / n, 0.7 * i / (len(xs) - 1)))
+    tri = []
+    for i in range(len(xs) - 1):
+        for k in range(n):
+            p0, p1 = i * (n + 1) + k, i * (n + 1) + k + 1
+            q0, q1 = p0 + n + 1, p1 + n + 1
+            tri += [p0, q0, q1, p0, q1, p1]
+    return np.asarray(verts), np.asarray(norms), np.asarray(uvs), np.asarray(tri)
+
+
 @dataclass
 class Distractor:
     """A body that is not a catalogue object.
@@ -132,16 +156,15 @@ class Distractor:
                           annulus(0, r, z0, False), tube(neck, z0 + hb, z1),
                           annulus(0, neck, z1)])
             return parts, mesh
-        if k == "banana":  # five spheres along an arc in the x-y plane
-            n = 5
-            rad = d / 2 * 0.6
-            span = np.linspace(-0.5, 0.5, n)
-            xs, ys = span * (w - 2 * rad), -(span**2) * (d - 2 * rad) * 2 + (d / 2 - rad) * 0.5
-            parts = [{"type": p.GEOM_SPHERE, "radius": rad, "pos": (x, y, z0 + rad)}
-                     for x, y in zip(xs, ys, strict=True)]
-            sph = sphere(rad, 16, 8)
-            mesh = join([(sph[0] + np.array([x, y, z0 + rad]), sph[1], sph[2], sph[3])
-                          for x, y in zip(xs, ys, strict=True)])
+        if k == "banana":  # a tapered tube bent along an arc in the x-y plane
+            n = 9
+            s_ = np.linspace(-1, 1, n)
+            rad = (h / 2) * (0.45 + 0.55 * np.sqrt(1 - s_**2))
+            bend = max(d / 2 - rad.max(), 0.0)
+            xs, ys = s_ * (w / 2 - rad), -bend * s_**2 + bend / 2
+            parts = [{"type": p.GEOM_SPHERE, "radius": float(r), "pos": (x, y, z0 + rad.max())}
+                     for x, y, r in zip(xs, ys, rad, strict=True)]
+            mesh = join([_swept(xs, ys, rad, z0 + rad.max())])
             return parts, mesh
         if k == "cone":
             r = w / 2
