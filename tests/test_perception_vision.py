@@ -1,4 +1,7 @@
-"""Vision mode in the real simulated workcell: labels, poses, fusion, motion and occlusion."""
+"""Vision mode in the real simulated workcell: labels, poses, fusion, motion and occlusion.
+
+Every world here renders with the default randomized appearance (shades, textures, lights,
+camera calibration error, sensor noise), drawn per seed."""
 
 from __future__ import annotations
 
@@ -131,7 +134,9 @@ def test_repeated_objects_get_instance_suffixes():
     assert np.linalg.norm(apples[0].position - apples[1].position) > 0.15
 
 
-def test_ring_seated_on_the_grey_shaft_is_told_apart_by_its_tint():
+def test_ring_seated_on_the_grey_shaft_is_told_apart_from_the_station():
+    """One 3-D cluster: the station's model explains the base and the shaft, the ring is what
+    it leaves over (no colour key)."""
     station = model_for("measurement_station")
     ring_z = station.params["base_height"] + model_for("bearing_ring").size[2] / 2 + 0.001
     spec = SceneSpec("seated", [

@@ -201,14 +201,18 @@ def _match(label, position, R, observed, cameras, k=4):
 
 
 def _icp(label, position, rest, yaw, observed, cameras, free_yaw, z_min, iterations=30,
-         gate=0.04) -> Fit:
+         gate=0.04, z_fixed: float | None = None) -> Fit:
     """Gauss-Newton on point-to-plane residuals ``n . (q - (Rz(yaw) R_rest m + t))``.
 
-    Unknowns are ``(yaw, t)`` (4) or ``t`` alone (3) for an upright z-symmetric object; pairs
-    farther apart than a shrinking gate (``gate`` down to 6 mm) are ignored; steps are clipped
-    and ``t_z`` kept at or above ``z_min``.
+    Unknowns are ``(yaw, t)`` or ``t`` alone for an upright z-symmetric object; ``t_z`` is held
+    at ``z_fixed`` when given (an object standing on the table: its height is known, and what a
+    container holds must not lift it), else kept at or above ``z_min``. Pairs farther apart than
+    a shrinking gate (``gate`` down to 6 mm) are ignored; steps are clipped.
     """
     t = np.array(position, dtype=float)
+    if z_fixed is not None:
+        t[2] = z_fixed
+    axes = 2 if z_fixed is not None else 3
     base = np.eye(3) if rest is None else quat_to_rot(rest.quaternion)
     for it in range(iterations):
         R = rot_z(yaw) @ base
@@ -220,16 +224,16 @@ def _icp(label, position, rest, yaw, observed, cameras, free_yaw, z_min, iterati
             break
         r = np.einsum("ij,ij->i", n, q - p)
         lever = np.cross(np.array([0.0, 0.0, 1.0]), p - t)
-        J = np.column_stack([np.einsum("ij,ij->i", n, lever), n]) if free_yaw else n
+        cols = [np.einsum("ij,ij->i", n, lever)] if free_yaw else []
+        J = np.column_stack([*cols, n[:, :axes]])
         A = J.T @ (J * w[:, None]) + 1e-6 * np.eye(J.shape[1])
         delta = np.linalg.solve(A, J.T @ (w * r))
+        step = delta[1:] if free_yaw else delta
         if free_yaw:
             yaw += float(np.clip(delta[0], -0.3, 0.3))
-            t += np.clip(delta[1:], -0.02, 0.02)
-        else:
-            t += np.clip(delta, -0.02, 0.02)
+        t[:axes] += np.clip(step, -0.02, 0.02)
         t[2] = max(t[2], z_min)  # nothing sinks into the table
-        if np.linalg.norm(delta[-3:]) < 5e-5 and (not free_yaw or abs(delta[0]) < 5e-4):
+        if np.linalg.norm(step) < 5e-5 and (not free_yaw or abs(delta[0]) < 5e-4):
             break
     R = rot_z(yaw) @ base
     q, p, _ = _match(label, t, R, observed, cameras)
@@ -300,6 +304,28 @@ def _start(model, rest: RestingPose, yaw: float, points: np.ndarray, centre: np.
                                                                         top - h / 2)])
 
 
+def _oversized(model, poses: list[RestingPose], points: np.ndarray, long: float) -> bool:
+    """Whether the points spread wider than the object could: it touches something else."""
+    reach = max(float(np.hypot(*(np.abs(quat_to_rot(r.quaternion)) @ np.asarray(model.size))[:2]))
+                for r in poses)
+    return long > reach + 0.02
+
+
+def _halves(points: np.ndarray, iterations: int = 8) -> list[np.ndarray]:
+    """The points split in two by 2-means on x-y (each part kept if it holds a fifth)."""
+    xy = points[:, :2]
+    centred = xy - xy.mean(axis=0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    proj = centred @ axis
+    centres = np.array([xy[np.argmin(proj)], xy[np.argmax(proj)]])
+    for _ in range(iterations):
+        side = np.linalg.norm(xy - centres[0], axis=1) > np.linalg.norm(xy - centres[1], axis=1)
+        if side.all() or not side.any():
+            return []
+        centres = np.array([xy[~side].mean(axis=0), xy[side].mean(axis=0)])
+    return [points[k] for k in (~side, side) if k.mean() >= 0.2]
+
+
 def _plausible(label: str, heights: np.ndarray) -> list[RestingPose]:
     """The resting poses whose height fits the observed heights above the table (N,)."""
     poses = resting_poses(label)
@@ -360,26 +386,37 @@ def fit_pose(
     centre, angle, long, short = _footprint(allp)
     coarse = _subsample(observed, COARSE_POINTS, rng)
     fine = _subsample(observed, MAX_POINTS, rng)
+    standing = float(np.percentile(heights, 2)) < 0.02  # on the table, not on something
+
+    def heights_of(rest: RestingPose) -> tuple[float, float | None]:
+        z_min = table_z + rest.height / 2 - 0.003
+        return z_min, (table_z + rest.height / 2 if standing else None)
+
     if init is not None:
         rest = init.rest or resting_poses(label)[0]
         free = _yaws(m, rest, 0.0, 0.0, 0.0)[1]
-        z_min = table_z + rest.height / 2 - 0.003
+        z_min, z_fixed = heights_of(rest)
         return _icp(label, init.position, rest, init.yaw, fine, cameras, free, z_min,
-                    gate=0.015)
+                    gate=0.015, z_fixed=z_fixed)
     names = {r.name for r in poses}
     flip = next((r for r in poses if r.name == "upside_down"), None)
-    hyps: list[tuple[Fit, bool, float]] = []
-    for rest in poses:
-        if rest.name == "upside_down" and "upright" in names:
-            continue  # the same outline as upright: tried at the upright fits below
-        z_min = table_z + rest.height / 2 - 0.003
-        yaws, free = _yaws(m, rest, angle, long, short)
-        for y in yaws:
-            start = _start(m, rest, y, allp, centre, cameras, top, table_z)
-            f = _icp(label, start, rest, y, coarse, cameras, free, z_min, iterations=12)
-            hyps.append((f, free, z_min))
-            if rest.name == "upright" and flip is not None:
-                hyps.append((Fit(f.position, f.yaw, f.cost, f.inliers, flip), free, z_min))
+    hyps: list[tuple[Fit, bool, float, float | None]] = []
+    seeds = [allp] + (_halves(allp) if _oversized(m, poses, allp, long) else [])
+    for part in seeds:
+        c0, a0, l0, s0 = (centre, angle, long, short) if part is allp else _footprint(part)
+        for rest in poses:
+            if rest.name == "upside_down" and "upright" in names:
+                continue  # the same outline as upright: tried at the upright fits below
+            z_min, z_fixed = heights_of(rest)
+            yaws, free = _yaws(m, rest, a0, l0, s0)
+            for y in yaws:
+                start = _start(m, rest, y, part, c0, cameras, top, table_z)
+                f = _icp(label, start, rest, y, coarse, cameras, free, z_min, iterations=12,
+                         z_fixed=z_fixed)
+                hyps.append((f, free, z_min, z_fixed))
+                if rest.name == "upright" and flip is not None:
+                    hyps.append((Fit(f.position, f.yaw, f.cost, f.inliers, flip), free, z_min,
+                                 z_fixed))
 
     def score(f: Fit) -> float:
         if depths is None:
@@ -391,8 +428,8 @@ def fit_pose(
     order = np.argsort(scores)[::-1]
     keep = [order[0]] + [i for i in order[1:2] if scores[i] > scores[order[0]] - 0.1]
     ranked = [hyps[i] for i in keep]
-    fits = [_icp(label, f.position, f.rest, f.yaw, fine, cameras, free, z_min, gate=0.015)
-            for f, free, z_min in ranked]
+    fits = [_icp(label, f.position, f.rest, f.yaw, fine, cameras, free, z_min, gate=0.015,
+                 z_fixed=z_fixed) for f, free, z_min, z_fixed in ranked]
     return max(fits, key=score)
 
 

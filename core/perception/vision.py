@@ -254,13 +254,19 @@ class _Detector:
         return [dict(zip(self.clf.classes, map(float, row), strict=True)) for row in probs]
 
     def try_label(self, label: str, cluster: Cluster) -> tuple[Fit, float, np.ndarray]:
-        """Fit ``label`` to one cluster: the fit, its score, and which points it explains."""
+        """Fit ``label`` to one cluster: the fit, its score, and which points it explains.
+
+        The score is the depth's consistency with the fitted model times the larger of the share
+        of the cluster it explains and the share of the model's view the depth confirms: an
+        object touching another explains half its cluster but shows all of itself; an object
+        behind another shows a little of itself but explains all its cluster; a model fitted
+        into part of a larger unknown thing does neither.
+        """
         fit = fit_pose(label, _observed([cluster], len(self.cameras)), self.cameras,
                        self.table_z, self.depths)
         near = _on_model(label, fit, cluster.points)
-        consistency = verify(label, fit.position, fit.rotation, self.depths,
-                             self.cameras).consistency
-        return fit, float(np.mean(near) * consistency), near
+        s = verify(label, fit.position, fit.rotation, self.depths, self.cameras)
+        return fit, float(s.consistency * max(np.mean(near), s.visibility)), near
 
     def decide(self, cluster: Cluster, probs: dict[str, float]):
         """A Candidate with the points it leaves unexplained, or ``unknown`` / ``background``."""
