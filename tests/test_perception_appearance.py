@@ -136,3 +136,17 @@ def test_levelling_alone_removes_a_tilt_about_the_camera():
     assert spread < 1e-3
     assert np.degrees(np.arccos(np.clip((np.trace(Rf.T @ R) - 1) / 2, -1, 1))) < 0.05
     np.testing.assert_allclose(tf, t, atol=5e-4)
+
+
+def test_the_default_appearance_comes_from_the_environment(monkeypatch):
+    monkeypatch.delenv("CLASP_APPEARANCE", raising=False)
+    with World() as world:
+        assert world.appearance.name == "randomized"
+        assert world.rendering.lighting is not None
+    monkeypatch.setenv("CLASP_APPEARANCE", "clean")
+    with World() as world:
+        assert world.appearance.name == "clean" and world.rendering.lighting is None
+        assert world.appearance.sensor.silent
+    monkeypatch.setenv("CLASP_APPEARANCE", "psychedelic")
+    with pytest.raises(ValueError, match="CLASP_APPEARANCE"):
+        World()

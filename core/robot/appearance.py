@@ -16,11 +16,15 @@ and every frame adds sensor noise (:class:`Sensor`): depth noise of a structured
 (standard deviation growing with the square of the distance, 2 mm at 1 m), dropped depth pixels
 beside depth edges, and colour noise. ``clean`` renders flat catalogue colours under PyBullet's
 default light from the calibrated poses without noise (the workcell as it was).
+
+The default for new worlds is ``randomized``; the environment variable ``CLASP_APPEARANCE=clean``
+(:data:`ENVIRONMENT`) changes it for a whole run, worker processes included.
 """
 
 from __future__ import annotations
 
 import colorsys
+import os
 import zlib
 from dataclasses import dataclass, field
 
@@ -38,10 +42,21 @@ from core.objects.appearance import (
     noise_field,
 )
 
-__all__ = ["APPEARANCES", "Appearance", "Lighting", "Rendering", "Sensor", "add_depth_noise",
-           "add_rgb_noise", "table_texture"]
+__all__ = ["APPEARANCES", "ENVIRONMENT", "Appearance", "Lighting", "Rendering", "Sensor",
+           "add_depth_noise", "add_rgb_noise", "default_appearance", "table_texture"]
 
 APPEARANCES = ("randomized", "clean")
+ENVIRONMENT = "CLASP_APPEARANCE"
+"""Environment variable naming the default appearance of new worlds (``randomized`` if unset);
+worker processes inherit it, so ``CLASP_APPEARANCE=clean`` turns randomization off everywhere."""
+
+
+def default_appearance() -> str:
+    """The appearance a :class:`~core.robot.world.World` gets when none is given."""
+    name = os.environ.get(ENVIRONMENT, "randomized").strip() or "randomized"
+    if name not in APPEARANCES:
+        raise ValueError(f"{ENVIRONMENT}={name!r}: must be one of {', '.join(APPEARANCES)}")
+    return name
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import pybullet as p
 import pybullet_data
 
 from core.objects import model_for
-from core.robot.appearance import Appearance, Rendering
+from core.robot.appearance import Appearance, Rendering, default_appearance
 from core.robot.arm import HAND_LINK, Arm
 from core.robot.bodies import paint, spawn_object, spawn_particles
 from core.robot.control import GravityCompensation
@@ -35,10 +35,10 @@ class World:
         Seeds :attr:`rng` (the simulation itself is deterministic).
     gui : bool
         Open the PyBullet GUI instead of DIRECT mode.
-    appearance : str or Appearance
+    appearance : str or Appearance, optional
         ``randomized`` (shades, textures, lights, camera calibration error and sensor noise
         drawn per scene seed; :mod:`core.robot.appearance`) or ``clean`` (flat colours, default
-        light, exact cameras).
+        light, exact cameras); default ``$CLASP_APPEARANCE`` or ``randomized``.
 
     Attributes
     ----------
@@ -61,7 +61,9 @@ class World:
     """
 
     def __init__(self, seed: int = 0, gui: bool = False,
-                 appearance: str | Appearance = "randomized") -> None:
+                 appearance: str | Appearance | None = None) -> None:
+        self.appearance = (appearance if isinstance(appearance, Appearance)
+                           else Appearance.named(appearance or default_appearance()))
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         c = self.client
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
@@ -81,8 +83,6 @@ class World:
         self.particles: dict[str, list[int]] = {}
         self.scene: SceneSpec | None = None
         self.seed = int(seed)
-        self.appearance = (appearance if isinstance(appearance, Appearance)
-                           else Appearance.named(appearance))
         self.rendering: Rendering = self.appearance.draw((self.seed, 1, 0))
         self.time = 0.0
         self.controller: Callable[[World], None] = GravityCompensation()
