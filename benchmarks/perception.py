@@ -24,7 +24,7 @@ the share labelled right), position error median / p95 (mm) and rotation error m
 symmetry) of the right ones, ``unknown_false_labels`` (distractors given a catalogue label),
 ``unknown_recall`` (distractors reported ``unknown``), recall of unoccluded and occluded objects
 (less than half of the camera-facing model visible from the best camera), and the median detection
-time. Prints one JSON object.
+time (wall clock and CPU). Prints one JSON object.
 
 Usage: ``python benchmarks/perception.py [--seeds 50] [--split dev|test] [--randomize]
 [--clutter 8] [--lying] [--occlusion] [--workers 1]``
@@ -171,10 +171,10 @@ def run_one(task: tuple) -> dict | None:
         visible = {t["label"]: max(
             verify(t["label"], np.asarray(t["position"]), t["quaternion"], [im.depth],
                    [im.camera]).visibility for im in ims) for t in truth}
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         dets = detect(ims, arm=arm)
         out[key] = {"rows": match(dets, truth, distractors, visible),
-                    "time": time.perf_counter() - t0}
+                    "time": time.perf_counter() - t0, "cpu": time.process_time() - c0}
     return out
 
 
@@ -182,7 +182,7 @@ def _q(vals, p):
     return round(float(np.percentile(vals, p)), 3) if len(vals) else None
 
 
-def summary(rows: list[dict], times: list[float]) -> dict:
+def summary(rows: list[dict], times: list[float], cpu: list[float] | None = None) -> dict:
     """The figures of one condition and camera configuration."""
     objs = [r for r in rows if r["kind"] == "object"]
     dis = [r for r in rows if r["kind"] == "distractor"]
@@ -224,6 +224,7 @@ def summary(rows: list[dict], times: list[float]) -> dict:
                            if dis else None),
         "spurious_unknown": sum(r["label"] == "unknown" for r in spurious),
         "detect_time_median_s": _q(times, 50),
+        "detect_cpu_median_s": _q(cpu or [], 50),
         "per_object": per,
     }
 
@@ -282,7 +283,7 @@ def main(argv: list[str] | None = None) -> dict:
             continue
         report[cond] = {"scenes": len(mine), **{
             key: summary([row for r in mine for row in r[key]["rows"]],
-                         [r[key]["time"] for r in mine])
+                         [r[key]["time"] for r in mine], [r[key]["cpu"] for r in mine])
             for key in ("one_camera", "two_cameras")}}
     report["wall_time_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(report))

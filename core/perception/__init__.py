@@ -3,6 +3,13 @@
 Entry point: :class:`Perception` (``mode="vision" | "manual" | "truth"``, ``cameras=1 | 2``) and its
 :meth:`Perception.observe`, which returns an :class:`Observation`.
 
+Vision works from the rendered RGB-D frames, the calibration and the arm's model: the cameras
+are checked against the table and the arm (:mod:`.segmentation`, :mod:`.calibration`), what
+stands on the table is split into 3-D clusters from geometry, a small CNN trained on
+domain-randomized renders (:mod:`.classifier`, :mod:`.train`) proposes labels, and each is
+fitted over the object's resting poses (:mod:`.fitting`) and kept only if the geometry agrees
+(:mod:`.vision`); what no catalogue model explains is ``unknown``.
+
 The observation types are imported eagerly (they are light); everything that needs pybullet or
 OpenCV is imported on first use, so ``from core.perception.types import Observation`` (used by the
 schema, the library and the CLI) does not load the renderer.

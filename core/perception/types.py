@@ -19,7 +19,9 @@ class DetectedObject:
     Attributes
     ----------
     label : str
-        snake_case label, instance-suffixed when repeated (``apple_2``).
+        snake_case label, instance-suffixed when repeated (``apple_2``); vision reports an
+        object the catalogue does not know as ``unknown`` (``unknown_2``, ...), with the box
+        it measured.
     position : ndarray, shape (3,)
         Centre of the object's bounding box in the world (robot base) frame, metres.
     quaternion : ndarray, shape (4,)

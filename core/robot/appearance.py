@@ -26,7 +26,7 @@ from __future__ import annotations
 import colorsys
 import os
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -200,6 +200,11 @@ class Appearance:
         Largest camera rotation error against the calibration (degrees).
     sensor : Sensor
         Per-frame noise.
+    plain_scenes : float
+        Probability that a scene keeps PyBullet's default light and the flat catalogue colours
+        (training data: clean renders are in the classifier's distribution too).
+    tinted_light : float
+        Probability that the light has a strong random colour (training data).
     """
 
     name: str = "randomized"
@@ -209,6 +214,8 @@ class Appearance:
     jitter_translation: float = 0.003
     jitter_rotation_deg: float = 1.0
     sensor: Sensor = field(default_factory=Sensor)
+    plain_scenes: float = 0.0
+    tinted_light: float = 0.0
 
     @classmethod
     def named(cls, name: str) -> Appearance:
@@ -222,8 +229,8 @@ class Appearance:
     @classmethod
     def training(cls) -> Appearance:
         """Wider than ``randomized``: the synthetic data of the perception classifier."""
-        return cls("training", TRAINING_SPREAD, True, True, 0.004, 1.5, Sensor(0.0025, 0.02,
-                                                                                0.6, 4.0))
+        return cls("training", TRAINING_SPREAD, True, True, 0.004, 1.5,
+                   Sensor(0.0025, 0.02, 0.6, 4.0), plain_scenes=0.12, tinted_light=0.2)
 
     def draw(self, seed) -> Rendering:
         """The rendering of one scene; ``seed`` is an int or a sequence of ints."""
@@ -246,29 +253,38 @@ class Rendering:
     lighting : Lighting or None
     frames : int
         Frames rendered so far (each draws its own noise).
+    plain : bool
+        This scene keeps the default light and flat colours (:attr:`Appearance.plain_scenes`).
     """
 
     appearance: Appearance
     seed: tuple
     lighting: Lighting | None = None
     frames: int = 0
+    plain: bool = False
 
     def __post_init__(self) -> None:
-        if self.appearance.lights:
+        a = self.appearance
+        rng = self._rng("scene")
+        self.plain = bool(rng.uniform() < a.plain_scenes)
+        if a.lights and not self.plain:
             self.lighting = Lighting.draw(self._rng("light"))
+            if rng.uniform() < a.tinted_light:
+                tint = rng.uniform(0.5, 1.0, 3)
+                self.lighting = replace(self.lighting, colour=tuple(tint / tint.max()))
 
     def _rng(self, *keys) -> np.random.Generator:
         return np.random.default_rng([*self.seed, *(_name_key(str(k)) for k in keys)])
 
     def look(self, label: str) -> Look | None:
         """The look of one object (by its label, instance suffix included); None when clean."""
-        if self.appearance.spread is None:
+        if self.appearance.spread is None or self.plain:
             return None
         return draw_look(model_for(label), self._rng("look", label), self.appearance.spread)
 
     def look_of(self, model, key: str) -> Look | None:
         """The look of any model with ``label``, ``rgba`` and ``texture`` (distractors)."""
-        if self.appearance.spread is None:
+        if self.appearance.spread is None or self.plain:
             return None
         return draw_look(model, self._rng("look", key), self.appearance.spread)
 
