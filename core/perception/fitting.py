@@ -286,18 +286,20 @@ def _yaws(model, rest: RestingPose, angle: float, long: float,
 
 
 def _start(model, rest: RestingPose, yaw: float, points: np.ndarray, centre: np.ndarray,
-           cameras: list[Camera], top: float, table_z: float) -> np.ndarray:
-    """Initial centre of a hypothesis: the observed points are the object's near side, so its
-    centre lies half the object's depth behind their nearest point, seen from the cameras; it
-    rests on the table unless the points start higher (an apple on the plate)."""
-    eye = np.mean([np.asarray(c.eye)[:2] for c in cameras], axis=0)
-    view = centre - eye
-    view /= max(np.linalg.norm(view), 1e-9)
-    R = rot_z(yaw) @ quat_to_rot(rest.quaternion)
-    extent = np.abs(R[:2]) @ np.asarray(model.size, dtype=float)  # world x, y extents
-    depth = float(np.abs(view) @ extent)
-    along = points[:, :2] @ view
-    c = centre + view * (float(along.min()) + depth / 2 - float(centre @ view))
+           eye: np.ndarray | None, top: float, table_z: float) -> np.ndarray:
+    """Initial centre of a hypothesis: seen from one camera at ``eye`` (x, y), the observed
+    points are the object's near side, so its centre lies half the object's depth behind their
+    nearest point (points seen from all round, ``eye`` None: the rectangle's centre); it rests
+    on the table unless the points start higher (an apple on the plate)."""
+    c = centre
+    if eye is not None:
+        view = centre - eye
+        view /= max(np.linalg.norm(view), 1e-9)
+        R = rot_z(yaw) @ quat_to_rot(rest.quaternion)
+        extent = np.abs(R[:2]) @ np.asarray(model.size, dtype=float)  # world x, y extents
+        depth = float(np.abs(view) @ extent)
+        along = points[:, :2] @ view
+        c = centre + view * (float(along.min()) + depth / 2 - float(centre @ view))
     h = rest.height
     standing = np.percentile(points[:, 2], 2) - table_z < 0.02  # not on top of something
     return np.array([c[0], c[1], table_z + h / 2 if standing else max(table_z + h / 2,
@@ -401,6 +403,10 @@ def fit_pose(
     names = {r.name for r in poses}
     flip = next((r for r in poses if r.name == "upside_down"), None)
     hyps: list[tuple[Fit, bool, float, float | None]] = []
+    counts = np.array([len(q) for q in observed], dtype=float)
+    main = int(np.argmax(counts))
+    eye = (np.asarray(cameras[main].eye, dtype=float)[:2]
+           if counts[main] >= 0.8 * counts.sum() else None)
     seeds = [allp] + (_halves(allp) if _oversized(m, poses, allp, long) else [])
     for part in seeds:
         c0, a0, l0, s0 = (centre, angle, long, short) if part is allp else _footprint(part)
@@ -410,7 +416,7 @@ def fit_pose(
             z_min, z_fixed = heights_of(rest)
             yaws, free = _yaws(m, rest, a0, l0, s0)
             for y in yaws:
-                start = _start(m, rest, y, part, c0, cameras, top, table_z)
+                start = _start(m, rest, y, part, c0, eye, top, table_z)
                 f = _icp(label, start, rest, y, coarse, cameras, free, z_min, iterations=12,
                          z_fixed=z_fixed)
                 hyps.append((f, free, z_min, z_fixed))

@@ -16,8 +16,9 @@ Pipeline:
    or dropped as background (sensor debris, particles); one that the fitted model of an accepted
    object explains (the inside of an open box, split off at its rim) joins that object;
 5. fits of one label that are one object (fragments, or the same object seen by two cameras) are
-   merged and refitted on the union of their points; the confidence comes from the projective
-   check of the final model against every camera's depth.
+   merged and refitted on the union of their points; a smaller candidate or unknown cluster that
+   a refitted model explains joins it; the confidence comes from the projective check of the
+   final model against every camera's depth.
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ MIN_UNKNOWN = 0.3
 """A cluster no catalogue model explains is ``unknown`` when the classifier gives ``unknown``
 at least this probability (or more than any catalogue label); otherwise it is taken for part of
 a catalogue object seen too little to fit, and dropped."""
+SMALL_FRAGMENT = 600
+"""An unknown cluster of fewer pixels joins a larger unknown one up to 3 cm away."""
 UNKNOWN_MIN_SIZE = 0.025
 """An unknown object is reported when its footprint's long side and its top reach this (m)."""
 
@@ -221,6 +224,46 @@ def _merge(cands: list[Candidate], cameras: list[Camera], table_z: float,
     return out
 
 
+def _points(c) -> np.ndarray:
+    return np.vstack([cl.points for cl in c.clusters])
+
+
+def _suppress(cands: list[Candidate], unknowns: list[_Unknown], cameras: list[Camera],
+              table_z: float, depths: list[np.ndarray], share: float = 0.5):
+    """Fragments that an object's refitted model explains join it.
+
+    Once objects are fitted on all their points (both cameras, fragments joined), a smaller
+    candidate or an unknown cluster whose points mostly lie on a larger object's model is a piece
+    of that object seen apart (the end of a can lying on its side, the edge of a box behind the
+    arm), not an object of its own; the grown objects are refined once more.
+    """
+    order = sorted(cands, key=lambda c: -len(_points(c)))
+    kept: list[Candidate] = []
+    grown: set[int] = set()
+    for c in order:
+        pts = _points(c)[::3]
+        host = next((k for k in kept if np.mean(_on_model(k.label, k.fit, pts)) > share), None)
+        if host is None:
+            kept.append(c)
+        else:
+            host.clusters += c.clusters
+            grown.add(id(host))
+    left: list[_Unknown] = []
+    for u in unknowns:
+        pts = np.vstack([cl.points for cl in u.clusters])[::3]
+        host = next((k for k in kept if np.mean(_on_model(k.label, k.fit, pts)) > share), None)
+        if host is None:
+            left.append(u)
+        else:
+            host.clusters += u.clusters
+            grown.add(id(host))
+    for k in kept:
+        if id(k) in grown:
+            k.fit = fit_pose(k.label, _observed(k.clusters, len(cameras)), cameras, table_z,
+                             depths, init=k.fit)
+    return kept, left
+
+
 def name_instances(objects: list[DetectedObject]) -> list[DetectedObject]:
     """Suffix repeated labels in place (``apple``, ``apple_2``, ...), ordered by x then y."""
     objects.sort(key=lambda o: (o.label, round(float(o.position[0]), 4), float(o.position[1])))
@@ -373,15 +416,20 @@ class _Detector:
         return cands, left
 
 
-def _merge_unknown(items: list[_Unknown], gap: float = 0.01) -> list[_Unknown]:
-    """Unknown clusters (of any camera) whose points come within ``gap`` are one object."""
+def _merge_unknown(items: list[_Unknown], gap: float = 0.01,
+                   fragment_gap: float = 0.03) -> list[_Unknown]:
+    """Unknown clusters (of any camera) that are one object: their points come within ``gap``,
+    or within ``fragment_gap`` when one is a small fragment (the neck of a bottle lying down,
+    split from its body by the hidden shoulder). Largest first."""
     out: list[_Unknown] = []
-    for it in items:
+    for it in sorted(items, key=lambda u: -sum(len(c.pixels) for c in u.clusters)):
         pts = np.vstack([c.points for c in it.clusters])
+        small = sum(len(c.pixels) for c in it.clusters) < SMALL_FRAGMENT
         for o in out:
             other = np.vstack([c.points for c in o.clusters])
-            d, _ = cKDTree(other).query(pts[::5], distance_upper_bound=gap)
-            if np.isfinite(d).any():
+            d, _ = cKDTree(other).query(pts[::5], distance_upper_bound=fragment_gap)
+            reach = fragment_gap if small else gap
+            if np.isfinite(d).any() and float(np.min(d)) < reach:
                 o.clusters += it.clusters
                 o.probability = max(o.probability, it.probability)
                 break
@@ -448,6 +496,7 @@ def detect(
     det = _Detector(frames, classifier or default_classifier(), table_prior, trace)
     cands, unknowns = det.run(clusters)
     cands = _merge(cands, det.cameras, table_prior, det.depths)
+    cands, unknowns = _suppress(cands, unknowns, det.cameras, table_prior, det.depths)
     found: list[DetectedObject] = []
     for c in cands:
         c.support = verify(c.label, c.fit.position, c.fit.rotation, det.depths, det.cameras)
