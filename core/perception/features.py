@@ -6,12 +6,15 @@ with :data:`CHANNELS` channels, zero outside the cluster:
 0-2  colour, divided by the cluster's mean brightness (so a brighter light or a lighter shade
      does not change it; hue and pattern remain);
 3    the cluster's mask;
-4    height above the table (m) / 0.25;
+4    height above the cluster's own bottom (m) / 0.25 (an apple on the plate looks like an
+     apple on the table);
 5    ``|n_z|`` of the surface normal (1 on a horizontal face, 0 on a vertical wall).
 
-The :data:`FEATURES` are metric: heights, the footprint's extents, the principal extents of the
-points, the projected area, how much of the outline borders something nearer to the camera (an
-occluded cluster) or the image border, and the share of horizontal surface.
+The :data:`FEATURES` are metric: heights above the cluster's bottom, the bottom's height above the
+table (``elevation``: something resting on something else), the footprint's extents, the
+principal extents of the points, the projected area, how much of the outline borders something
+nearer to the camera (an occluded cluster) or the image border, and the share of horizontal
+surface.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ __all__ = ["CHANNELS", "CROP", "FEATURES", "cluster_features", "crop", "features
 
 CROP = 32
 CHANNELS = 6
-FEATURES = ("top", "median_height", "z_range", "footprint_long", "footprint_short", "extent_1",
+FEATURES = ("top", "median_height", "elevation", "footprint_long", "footprint_short", "extent_1",
             "extent_2", "extent_3", "log_area", "occluded_outline", "at_border", "flat_share",
             "top_share", "depth")
 
@@ -71,7 +74,8 @@ def crop(frame: Frame, cluster: Cluster) -> np.ndarray:
     lum = float(rgb[inside].mean()) if inside.any() else 1.0
     win[sv, su, :3] = rgb / max(lum, 0.03) * 0.4
     win[:, :, 3] = mask
-    win[sv, su, 4] = np.nan_to_num(frame.height[v0:v1, u0:u1]) / 0.25
+    base = _bottom(frame, cluster)
+    win[sv, su, 4] = np.maximum(np.nan_to_num(frame.height[v0:v1, u0:u1]) - base, 0.0) / 0.25
     pts = np.zeros((side, side, 3), dtype=np.float32)
     pts[sv, su] = np.nan_to_num(frame.points[v0:v1, u0:u1])
     win[:, :, 5] = _normal_z(pts, mask)
@@ -104,14 +108,22 @@ def _occluded_outline(frame: Frame, cluster: Cluster) -> tuple[float, float]:
     return float((nearer & outline).sum()) / n, float((border & outline).sum() + border.sum()) / n
 
 
+def _bottom(frame: Frame, cluster: Cluster) -> float:
+    """Height of the cluster's bottom above the table (m): 0 for a thing standing on the table
+    (its lowest points are cut off with the table), more for one resting on something."""
+    h = np.nan_to_num(frame.height[cluster.pixels[:, 0], cluster.pixels[:, 1]])
+    low = float(np.percentile(h, 2))
+    return low if low > 0.015 else 0.0
+
+
 def features(frame: Frame, cluster: Cluster, image: np.ndarray) -> np.ndarray:
     """The metric features of a cluster, shape (len(FEATURES),), float32 (see module doc);
     ``image`` is its :func:`crop` (the share of horizontal surface is read from it)."""
     pts = cluster.points
     v, u = cluster.pixels[:, 0], cluster.pixels[:, 1]
-    h = np.nan_to_num(frame.height[v, u])
+    base = _bottom(frame, cluster)
+    h = np.nan_to_num(frame.height[v, u]) - base
     top = float(np.percentile(h, 98))
-    bottom = float(np.percentile(h, 2))
     (_, _), (a, b), _ = cv2.minAreaRect((pts[:, :2] * 1000.0).astype(np.float32))
     centred = pts - pts.mean(axis=0)
     ext = np.sqrt(np.maximum(np.linalg.eigvalsh(centred.T @ centred / len(pts))[::-1], 0.0))
@@ -121,7 +133,7 @@ def features(frame: Frame, cluster: Cluster, image: np.ndarray) -> np.ndarray:
     occluded, border = _occluded_outline(frame, cluster)
     inside = image[3] > 0.5
     flat = float(np.mean(image[5][inside] > 0.9)) if inside.any() else 0.0
-    return np.array([top, float(np.median(h)), top - bottom, max(a, b) / 1000.0,
+    return np.array([top, float(np.median(h)), base, max(a, b) / 1000.0,
                      min(a, b) / 1000.0, *ext, np.log10(max(area, 1e-6)), occluded,
                      min(border, 1.0), flat,
                      float(np.mean(h > top - 0.01)), float(np.median(depth))], dtype=np.float32)

@@ -10,7 +10,9 @@ layouts, objects stacked on others), seen by the two cameras moved a few centime
 calibrated places. Each frame goes through the same segmentation as at run time
 (:func:`~core.perception.segmentation.segment`); a cluster's class is the body most of its pixels
 belong to in PyBullet's segmentation mask (used here only, to label the data): a catalogue label,
-``unknown`` for a distractor, ``background`` for the arm, the particles or nothing.
+``unknown`` for a distractor, ``background`` for the arm, the particles or nothing. A cluster of
+several bodies (an apple on the plate) also gives each body's part as a sample of its own, as
+the explain-away step of :mod:`~core.perception.vision` leaves it.
 
 The small CNN of :mod:`core.perception.classifier` is trained on the crops and features with torch
 (one thread, a few minutes) and written as plain arrays to ``core/perception/weights/
@@ -36,7 +38,7 @@ from core.objects import OBJECTS, model_for
 from core.perception.cameras import Camera, default_cameras
 from core.perception.classifier import BACKGROUND, LAYERS, UNKNOWN, WEIGHTS, Classifier
 from core.perception.features import cluster_features
-from core.perception.segmentation import segment
+from core.perception.segmentation import MIN_PIXELS, Cluster, segment
 from core.perception.selffilter import arm_model
 
 __all__ = ["CLASSES", "SEED_BASE", "generate", "main", "scene_for", "train"]
@@ -122,17 +124,26 @@ def scene_samples(seed: int) -> dict[str, np.ndarray]:
             images.append(cam.sense(rgb, depth))
             segs.append(seg)
         frames, clusters = segment(images, 0.0, arm_model(world))
+    samples = []
     for c in clusters:
         ids = segs[c.camera][c.pixels[:, 0], c.pixels[:, 1]]
         body = np.where(ids >= 0, ids & ((1 << 24) - 1), -1)
         names = np.array([classes.get(int(b), BACKGROUND) for b in body])
         values, counts = np.unique(names, return_counts=True)
         k = int(np.argmax(counts))
+        samples.append((c, str(values[k]), counts[k] / counts.sum()))
+        if len(values) > 1:  # what the explain-away step leaves: each body's part on its own
+            for name in values:
+                part = names == name
+                if part.sum() >= MIN_PIXELS and part.mean() < 0.9:
+                    samples.append((Cluster(c.camera, c.pixels[part], c.points[part]),
+                                    str(name), 1.0))
+    for c, name, pure in samples:
         crop, feat = cluster_features(frames[c.camera], c)
         crops.append(np.round(crop * CROP_SCALE).astype(np.uint8))
         feats.append(feat)
-        labels.append(CLASSES.index(str(values[k])))
-        purity.append(counts[k] / counts.sum())
+        labels.append(CLASSES.index(name))
+        purity.append(pure)
     n = len(labels)
     return {"crops": np.asarray(crops, dtype=np.uint8).reshape(n, *((6, 32, 32))),
             "features": np.asarray(feats, dtype=np.float32).reshape(n, -1),
