@@ -57,6 +57,9 @@ def _options(p: argparse.ArgumentParser, *, top: bool, scene: bool = True, world
                        help="randomise the scene's layout with this seed")
         p.add_argument("--perception", default=d(None), choices=PERCEPTION,
                        help="where object poses come from (default: vision, the rendered camera)")
+        p.add_argument("--clean", action="store_true", default=d(False),
+                       help="render flat catalogue colours, fixed light, exact cameras and no "
+                       "sensor noise (default: randomized appearance, as a real workcell)")
     p.add_argument("--reasoner", default=d(None), choices=REASONERS,
                    help="reasoner backend (default: embedded, or the config file's)")
     p.add_argument("--reasoner-config", metavar="FILE", default=d(None),
@@ -172,7 +175,8 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
 
 
 DEFAULTS = {"library": None, "scene": None, "seed": None, "perception": None, "reasoner": None,
-            "json": False, "verbose": False, "reasoner_config": None, "yes": False}
+            "json": False, "verbose": False, "reasoner_config": None, "yes": False,
+            "clean": False}
 """Values of options not given anywhere (sub-parsers leave them out, see :func:`_options`)."""
 
 
@@ -217,6 +221,10 @@ def main(argv: list[str] | None = None) -> int:
         if not hasattr(args, key):
             setattr(args, key, value)
     _quiet(args.verbose)
+    if args.clean:  # read by every new world, worker processes included
+        from core.robot.appearance import ENVIRONMENT
+
+        os.environ[ENVIRONMENT] = "clean"
     warnings.showwarning = _warning_line
     library = args.library or os.environ.get(LIBRARY_ENV) or None
     try:

@@ -65,7 +65,7 @@ PROVENANCE_LIMITS = {"created": 64, "text": 256, "n_demos": Bound(0, 50, integer
 demonstration count, the number of parents; other entries are small plain data
 (:data:`core.tpkmp.serial.PLAIN_LIMITS`)."""
 
-FRAME_CONVENTIONS = ("anchored", "centre")
+FRAME_CONVENTIONS = ("held-anchor", "anchored", "centre")
 """How the skill's frames sit on their objects (:mod:`core.assistant.frames`)."""
 
 MAX_RECORDINGS = 50

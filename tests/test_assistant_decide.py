@@ -142,7 +142,8 @@ def test_clarification_answer_resumes_the_pending_command(library):
     a = _assistant(library, confirm_below=1.0)  # every decision to move is confirmed
     try:
         ev = a.handle("pour the can into the cracker box")
-        assert ev[-1].kind == "clarify" and "potted_meat_can or master_chef_can" in ev[-1].message
+        assert ev[-1].kind == "clarify" and ev[-1].message.startswith("Which can")
+        assert sorted(ev[-1].data["slot"]["candidates"]) == ["master_chef_can", "potted_meat_can"]
         ev = a.handle("the master chef can")
         resumed = next(e for e in ev if e.kind == "info" and e.data.get("resumed"))
         assert resumed.data["command"] == "pour the master chef can into the cracker box"

@@ -60,3 +60,29 @@ def test_yaw_distance_respects_the_symmetry():
     assert nearest_demo("cracker_box", 0.5, 0.0, math.pi / 2, demos)[1] == pytest.approx(90.0)
     assert nearest_demo("master_chef_can", 0.5, 0.0, 2.0, demos)[1] == 0.0
     assert nearest_demo("apple", 0.5, 0.0, 0.0, []) == (None, None)
+
+
+def test_trials_take_one_size_or_sizes_per_suite():
+    import argparse
+
+    from core.evaluation.cli import _trials
+
+    assert _trials("7") == 7
+    assert _trials("pose=10,user=5") == {"pose": 10, "user": 5}
+    with pytest.raises(argparse.ArgumentTypeError, match="names among"):
+        _trials("poses=10")
+    with pytest.raises(argparse.ArgumentTypeError):
+        _trials("pose=ten")
+
+
+def test_clean_turns_randomized_appearance_off_for_the_run(monkeypatch, tmp_path):
+    from clasp_tui.cli import main
+    from core.robot.appearance import ENVIRONMENT, default_appearance
+
+    monkeypatch.delenv(ENVIRONMENT, raising=False)
+    assert default_appearance() == "randomized"
+    assert main(["run", str(tmp_path / "absent.txt"), "--library", str(tmp_path / "lib")]) == 2
+    assert default_appearance() == "randomized"
+    assert main(["run", str(tmp_path / "absent.txt"), "--clean",
+                 "--library", str(tmp_path / "lib")]) == 2  # the file is missing: exit 2
+    assert default_appearance() == "clean"

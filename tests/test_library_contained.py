@@ -225,7 +225,7 @@ def test_alias_bomb_in_a_library_skill_yaml_is_refused_at_once(lib, capsys):
                 d.update(demos=[])),
      "field provenance.parents: names 2 parent skills but the model was not composed"),
     (lambda d: d["provenance"].update(frames="sideways"),
-     "field provenance.frames: is 'sideways'; allowed: one of anchored, centre"),
+     "field provenance.frames: is 'sideways'; allowed: one of held-anchor, anchored, centre"),
     (lambda d: d["schema"].update(explanation="x" * 5000),
      "field schema.explanation: is a string of 5000 characters; allowed: at most 4096"),
 ])
@@ -444,3 +444,10 @@ def test_a_library_root_that_is_a_link_works(lib, tmp_path, skills):
     via = SkillLibrary(link)
     via.add(make_skill("third", model=skills[0].model))
     assert via.names() == ["pick_and_place", "put_apple", "third"] and via.problems() == []
+
+
+def test_the_library_knows_every_frame_convention_the_assistant_builds():
+    from core.assistant.frames import CONVENTIONS
+    from skill_library.validation import FRAME_CONVENTIONS
+
+    assert set(FRAME_CONVENTIONS) == set(CONVENTIONS)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import time
@@ -25,6 +26,24 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+def _trials(text: str) -> int | dict[str, int]:
+    """``N`` (every suite) or ``name=N,name=N`` (those suites; the others keep their default)."""
+    try:
+        if "=" not in text:
+            return int(text)
+        out = {}
+        for part in text.split(","):
+            name, _, n = part.partition("=")
+            if name.strip() not in NAMES[:-1]:
+                raise ValueError(name)
+            out[name.strip()] = int(n)
+        return out
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"--trials takes N or name=N,... with names among {', '.join(NAMES[:-1])}; "
+            f"not {text[:60]!r}") from exc
+
+
 def _parser() -> argparse.ArgumentParser:
     import platformdirs
 
@@ -38,12 +57,13 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--seeds", type=_seeds, default=None,
                     help="base seeds, e.g. 0,1,2 (default: 0 for dev, 0,1,2 for test)")
     ap.add_argument("--seed", type=int, default=None, help="one base seed (same as --seeds S)")
-    ap.add_argument("--trials", type=int, default=None,
+    ap.add_argument("--trials", type=_trials, default=None,
                     help="suite size per base seed (object: trials over the 25 cells, default "
                          "25; pose and insert: configurations, 20 and 10; composition: cells, "
                          "16; gap: requests, 40; user: scene seeds per skill and scene, 10; "
                          "demos: configurations per demonstration count, 10); "
-                         "with `paper` it applies to every suite")
+                         "with `paper` it applies to every suite; name=N,... sets "
+                         "single suites, e.g. pose=10,user=5")
     ap.add_argument("--out", default=None,
                     help="report directory (default docs/results for test, out/results-dev "
                          "for dev)")
@@ -62,6 +82,9 @@ def _parser() -> argparse.ArgumentParser:
                     default=["cracker_box", "master_chef_can"],
                     help="the pose suite's pour pair (default: the paper's cracker_box "
                          "master_chef_can)")
+    ap.add_argument("--clean", action="store_true",
+                    help="flat catalogue colours, fixed light, exact cameras, no sensor noise "
+                         "(default: randomized appearance per scene seed)")
     ap.add_argument("--no-ablation", action="store_true",
                     help="skip the truth-perception ablation rows")
     ap.add_argument("--resume", action="store_true",
@@ -80,11 +103,16 @@ def eval_main(argv: list[str] | None = None) -> int:
     from core.evaluation.suites import SUITES, Context, run_suite
 
     args = _parser().parse_args(argv)
+    if args.clean:  # every world of this run and of its worker processes
+        from core.robot.appearance import ENVIRONMENT
+
+        os.environ[ENVIRONMENT] = "clean"
     names = list(SUITES) if args.name == "paper" else [args.name]
     seeds = args.seeds or ([args.seed] if args.seed is not None else
                            list(DEFAULT_BASES[args.split]))
     out = args.out or ("docs/results" if args.split == "test" else "out/results-dev")
-    trials = None if args.trials is None else dict.fromkeys(names, args.trials)
+    trials = (args.trials if isinstance(args.trials, dict) or args.trials is None
+              else dict.fromkeys(names, args.trials))
     t0 = time.perf_counter()
     runs, started = [], None
     for base in seeds:
@@ -116,7 +144,10 @@ def eval_main(argv: list[str] | None = None) -> int:
         res["seed"] = base
         runs.append(res)
     result = pool(runs, names)
+    from core.robot.appearance import ENVIRONMENT
+
     meta = {"split": args.split, "seeds": seeds, "demonstrations": args.demos,
+            "appearance": os.environ.get(ENVIRONMENT) or "randomized",
             "demo_style": args.style, "pour_pair": {"source": args.pour[0],
                                                     "target": args.pour[1]}}
     doc = write_report(result, args.name, out, meta, partial=args.partial, run=started)

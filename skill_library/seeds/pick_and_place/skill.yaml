@@ -19,13 +19,13 @@ schema:
   action: pick_and_place
   verbs: [move, pick, place, put, set]
 provenance:
-  created: '2026-12-16T17:37:15+00:00'
+  created: '2026-12-16T18:15:47+00:00'
   scene: human:pick_and_place
   demonstrator: human:pick_and_place
   n_demos: 4
   parents: []
   hyperparameters: {}
-  frames: anchored
+  frames: held-anchor
   frame_yaw: {}
   frame_bearing: {object: -0.37496727278289405, target: 0.37788012358400214}
 demos: [demos/demo_000.npz, demos/demo_001.npz, demos/demo_002.npz, demos/demo_003.npz]

@@ -22,13 +22,13 @@ schema:
   action: pick_and_pour
   verbs: [empty, fill, pick, pour, tip]
 provenance:
-  created: '2026-12-16T17:38:14+00:00'
+  created: '2026-12-16T18:16:32+00:00'
   scene: human:pick_and_pour
   demonstrator: human:pick_and_pour
   n_demos: 4
   parents: []
   hyperparameters: {}
-  frames: anchored
+  frames: held-anchor
   frame_yaw: {source: -0.8733185090790258, target: -0.7537178551030054}
   frame_bearing: {}
 demos: [demos/demo_000.npz, demos/demo_001.npz, demos/demo_002.npz, demos/demo_003.npz]
