@@ -168,7 +168,8 @@ def test_unsure_decision_asks_first_and_yes_runs_it(library):
         assert ev[-1].kind == "clarify" and ev[-1].data["confirm"]
         assert "execution" not in _kinds(ev)
         ev = a.handle("yes", should_stop=lambda: True)  # run, and cancel at once
-        assert _kinds(ev)[:1] == ["execution"] and ev[-1].kind == "outcome"
+        ran = [k for k in _kinds(ev) if k != "progress"]  # the scene is perceived again first
+        assert ran[:1] == ["execution"] and ev[-1].kind == "outcome"
         assert ev[-1].data["success"] is False and "stopped" in ev[-1].data["reason"]
     finally:
         a.close()
