@@ -277,6 +277,9 @@ class ClaspApp(App):
             self.action_library()
         elif word in ("/quit", "/exit"):
             self.exit(0)
+        elif word.startswith("/demo add ") and len(line.split()) == 3 \
+                and line.split()[2] in self.assistant.library.names():
+            self.open_refine(line.split()[2])
         elif word:
             self.run_job("command", lambda stop: self.assistant.handle(line, should_stop=stop))
 
@@ -298,6 +301,14 @@ class ClaspApp(App):
         if isinstance(self.screen, DemoScreen):
             return
         self.push_screen(DemoScreen(missing=missing, command=command, prompt=prompt))
+
+    def open_refine(self, name: str) -> None:
+        """The teaching screen for one more demonstration of skill ``name`` (``/demo add``):
+        teleop, or F6 for the demonstrator; the skill is retrained as its next version."""
+        from clasp_tui.screens.demo import DemoScreen
+
+        if not isinstance(self.screen, DemoScreen):
+            self.push_screen(DemoScreen(refine=name))
 
     def action_teach(self) -> None:
         p = self.assistant.pending

@@ -158,3 +158,57 @@ def test_accept_trains_reviews_and_saves_the_kept_demonstrations(tmp_path):
             assert "skill_trained" in kinds and "skill_added" in kinds
 
     asyncio.run(run())
+
+
+def test_demo_add_in_the_app_retrains_by_teleop_or_the_demonstrator_and_undoes(tmp_path):
+    """``/demo add SKILL`` opens the teaching screen for one more demonstration: a kept teleop
+    demonstration and F5 retrain the skill as version 2, F6 asks the human-style demonstrator
+    (version 3), ``/undo`` puts version 2 back."""
+    from core.assistant.learn import MAX_DEMOS
+
+    lib = SkillLibrary.init(tmp_path / "lib", empty=False)  # the seed skills
+    app = make_app(AppConfig(library=lib, cursor_blink=False))
+    extra = lib.load("pick_and_place").recordings[0]  # stands for a checked teleop recording
+
+    async def opened():
+        for _ in range(600):
+            await asyncio.sleep(0.05)
+            if isinstance(app.screen, DemoScreen) and app.screen.session is not None:
+                return app.screen
+        raise TimeoutError("no teaching session")
+
+    async def run():
+        async with app.run_test(size=SIZE) as pilot:
+            await wait_idle(pilot, app, 120)
+            app.submit("/demo add pick_and_place")
+            screen = await opened()
+            assert screen.refine == "pick_and_place"
+            assert "One more demonstration of pick_and_place" in str(
+                screen.query_one("#prompt").render())
+            await pilot.press("f5")  # nothing kept yet: refused with a hint
+            assert app.screen is screen and screen.session is not None
+            screen.session.accepted.append(extra)
+            await pilot.press("f5")
+            await wait_idle(pilot, app, 180)
+            await pilot.pause(0.3)
+            assert app.screen is app.chat
+            v2 = lib.load("pick_and_place")
+            assert v2.provenance["version"] == 2 and len(v2.recordings) == min(5, MAX_DEMOS)
+            assert v2.provenance["changes"][-1].startswith("retrained with one more")
+
+            app.submit("/demo add pick_and_place")
+            screen = await opened()
+            await pilot.press("f6")  # the demonstrator in the app's workcell
+            await wait_idle(pilot, app, 300)
+            await pilot.pause(0.3)
+            v3 = lib.load("pick_and_place")
+            assert v3.provenance["version"] == 3 and app.screen is app.chat
+            assert len(v3.recordings) == MAX_DEMOS and "the oldest dropped" in \
+                v3.provenance["changes"][-1]
+            assert v3.recordings[-1].meta.get("style") == "human"
+            app.submit("/undo pick_and_place")
+            await wait_idle(pilot, app, 60)
+            assert lib.load("pick_and_place").provenance["version"] == \
+                v3.provenance["version"] - 1
+
+    asyncio.run(run())

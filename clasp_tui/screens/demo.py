@@ -56,8 +56,15 @@ class DemoScreen(Screen):
     ]
 
     def __init__(self, missing: str | None = None, command: str | None = None,
-                 prompt: str | None = None, n: int = 4, autostart: bool = True) -> None:
+                 prompt: str | None = None, n: int = 4, autostart: bool = True,
+                 refine: str | None = None) -> None:
         super().__init__()
+        self.refine = refine  # a learned skill to retrain with the demonstrations kept here
+        if refine:
+            n = 1
+            prompt = prompt or (f"One more demonstration of {refine}: guide the end effector "
+                                "through the task (space starts and stops), F5 retrains the "
+                                "skill with it, F6 asks the demonstrator instead.")
         self.autostart = autostart  # False: no workcell until the first teleop key
         self.missing, self.command, self.n = missing, command, n
         self.prompt = prompt or DEFAULT_PROMPT
@@ -244,6 +251,14 @@ class DemoScreen(Screen):
     def _teaching_task(self) -> tuple[str | None, dict[str, str]]:
         """The task the demonstrations should show, from the request that opened this screen
         (a person teaching by teleop grasps the ring for an insertion themselves)."""
+        if self.refine:
+            from core.assistant.refine import skill_task
+
+            try:
+                task, roles = skill_task(self.app.assistant.library.load(self.refine))
+            except Exception:  # taught by teleop: check what can be checked
+                return None, {}
+            return ("pick_and_insert" if task == "insert" else task), roles
         if not self.missing or self.missing not in SCRIPTED_TASKS or not self.command:
             return None, {}
         try:
@@ -260,17 +275,35 @@ class DemoScreen(Screen):
     # ------------------------------------------------------------------ learning
     def action_accept(self) -> None:
         s = self.session
-        if s is None or len(s.accepted) < 2 or s.recording:
-            self.notify("record at least two demonstrations first (space starts and stops)",
-                        severity="warning")
+        least = 1 if self.refine else 2
+        if s is None or len(s.accepted) < least or s.recording:
+            self.notify(f"record at least {'one demonstration' if least == 1 else 'two'} "
+                        "first (space starts and stops)", severity="warning")
             return
         recordings = list(s.accepted)
         s.close()
         self.session = None
         self.demo_paths = [r.position for r in recordings]
+        if self.refine:
+            from core.assistant.refine import add_recordings
+
+            name = self.refine
+            self._start_training(lambda stop: add_recordings(self.app.assistant, name,
+                                                             recordings))
+            return
         self._start_training(lambda stop: self.app.assistant.learn(recordings, None))
 
     def action_scripted(self) -> None:
+        if self.refine:
+            from core.assistant.refine import add_demonstration
+
+            if self.session is not None:
+                self.session.close()
+                self.session = None
+            name = self.refine
+            self._start_training(lambda stop: add_demonstration(self.app.assistant, name),
+                                 recorded=False)
+            return
         if not self.missing or self.missing not in SCRIPTED_TASKS or not self.command:
             self.notify("the scripted demonstrator needs a demonstration request it knows "
                         f"({', '.join(SCRIPTED_TASKS)}); teach by teleop instead",
@@ -306,6 +339,11 @@ class DemoScreen(Screen):
             self._redraw()
             return
         self.query_one("#demo-bar", ProgressBar).update(total=self.n, progress=self.n)
+        if self.refine and done.result is None and not done.error:
+            self.state = "not used: the demonstration failed its check (the chat says why); " \
+                         "record another, or F6"
+            self._redraw()
+            return
         if done.error or done.result is None:
             if not self.state.startswith(("I ", "can't", "not started")):
                 self.state = f"training failed: {done.error.replace('**', '')}" \
@@ -314,6 +352,13 @@ class DemoScreen(Screen):
             return
         skill = done.result
         self.demo_paths = [r.position for r in skill.recordings]
+        if self.refine:  # a new version of a skill the user already reviewed
+            version = skill.provenance.get("version", 1)
+            self.app.pop_screen()
+            self.app.chat.refresh_status()
+            self.app.notify(f"{skill.name} version {version}: /undo {skill.name} puts the "
+                            "previous one back", timeout=6)
+            return
         self.state = f"learned {skill.name}: review its schema"
         self._redraw()
         from clasp_tui.screens.review import ReviewScreen

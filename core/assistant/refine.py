@@ -3,7 +3,8 @@
 As in the seed authors' interactive incremental learning, a skill is not frozen once learned:
 
 - ``/demo add SKILL`` records one more demonstration of the skill's task in the current scene
-  (the human-style demonstrator headless; in the app also by teleop), checks it
+  (the human-style demonstrator headless; in the app the teaching screen opens for teleop, F6
+  there asks the demonstrator), checks it
   (:func:`core.robot.demo_check.check_demonstration`) and retrains the skill on all of its
   recordings (at most :data:`~core.assistant.learn.MAX_DEMOS`: the oldest is dropped then);
 - ``/move X Y Z`` drags the arm's TCP there (the hand in gravity compensation, as a person
@@ -27,8 +28,8 @@ from core.assistant.frames import skill_frames
 from core.assistant.learn import MAX_DEMOS, fit_model, frame_bearings, frame_yaws
 from skill_library.skill import Skill
 
-__all__ = ["COMMANDS", "add_demonstration", "move_arm", "pin_via_point", "refine_command",
-           "skill_task"]
+__all__ = ["COMMANDS", "add_demonstration", "add_recordings", "move_arm", "pin_via_point",
+           "refine_command", "skill_task"]
 
 COMMANDS = ("demo", "move", "via", "undo")
 VIA_STD = (1e-4, 1e-3, 1e-3)
@@ -48,7 +49,7 @@ def skill_task(skill: Skill) -> tuple[str, dict[str, str]]:
         if task and task != "teleop" and isinstance(roles, dict):
             return str(task), {str(k): str(v) for k, v in roles.items()}
     raise ValueError(f"{skill.name} was not taught by the demonstrator (no task in its "
-                     "recordings): add a demonstration by teleop in the app (F4)")
+                     "recordings): add one by teleop in the app (/demo add NAME there)")
 
 
 def _version(skill: Skill) -> int:
@@ -111,14 +112,25 @@ def add_demonstration(assistant, name: str, style: str | None = None) -> Skill |
     if not verdict.ok:
         assistant.emit("demo_refused", f"not used: {verdict.reason}", reason=verdict.reason)
         return None
-    recs = [*skill.recordings, rec]
+    return add_recordings(assistant, name, [rec])
+
+
+def add_recordings(assistant, name: str, recordings: list) -> Skill:
+    """Retrain skill ``name`` on its recordings plus ``recordings`` (already checked, e.g. the
+    teleop demonstrations the app kept) and save the result as its next version."""
+    if not recordings:
+        raise ValueError(f"no new demonstration of {name} to add")
+    skill = assistant.library.load(name)
+    recs = [*skill.recordings, *recordings]
     dropped = ""
     if len(recs) > MAX_DEMOS:
         recs = recs[-MAX_DEMOS:]
         dropped = f", the oldest dropped (a skill keeps at most {MAX_DEMOS})"
     model = _refit(skill, recs, skill.provenance.get("via_points", []))
+    more = "one more demonstration" if len(recordings) == 1 else \
+        f"{len(recordings)} more demonstrations"
     return _save(assistant, skill, recs, model,
-                 f"retrained with one more demonstration ({len(recs)} in all{dropped})",
+                 f"retrained with {more} ({len(recs)} in all{dropped})",
                  frame_yaw=frame_yaws(recs, skill.schema),
                  frame_bearing=frame_bearings(recs, skill.schema))
 
