@@ -19,6 +19,9 @@
 #   batch 4: written after those fixes. First run 48/50; a pronoun as the target ("put the
 #     apple in it") was then resolved, so batch 4 is no longer untouched either;
 #   batch 5: written after that fix. First run 52/52.
+#   batch 6: written after merging issues 13-17, before its run. First run 22/25, no execution
+#     wrong: three reply/clarify confusions (a hypothetical, a capability question, gibberish
+#     answered as small talk); left as scored.
 version: 1
 
 scenes:   # name -> list of objects (a scene file's `objects:` list)
@@ -395,3 +398,29 @@ heldout:
   - {heldout: true, batch: 5, command: "put the banana in the box", scene: tabletop, expect: clarify}
   - {heldout: true, batch: 5, command: "pour it into the cracker box", scene: tabletop, expect: clarify}
   - {heldout: true, batch: 5, command: "put the can on the plate", scene: tabletop, expect: clarify}
+  # batch 6: written by the lead after merging issues 13-17 (2026-12-16), run once, not tuned on
+  - {heldout: true, batch: 6, command: "could you set the apple down on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 6, command: "apple onto plate, please", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 6, command: "plase put teh apple on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}
+  - {heldout: true, batch: 6, command: "drop the meat can into the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 6, command: "empty the potted meat can into the cracker box", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}
+  - {heldout: true, batch: 6, command: "tip the spam can out over the coffee can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 6, command: "decant the meat can into the master chef can", scene: tabletop, expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: master_chef_can}}
+  - {heldout: true, batch: 6, command: "put the ring back in its box", scene: ring_station, expect: match, skill: pick_and_place, bindings: {object: bearing_ring, target: ring_box}}
+  - {heldout: true, batch: 6, command: "slot the bearing ring onto the station's shaft", scene: ring_station, expect: request_demo, missing: insert}
+  - {heldout: true, batch: 6, command: "put the apple under the plate", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 6, command: "put the apple next to the plate", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 6, command: "roll the apple across the table", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 6, command: "squeeze the meat can", scene: tabletop, expect: request_demo}
+  - {heldout: true, batch: 6, command: "never put the apple on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 6, command: "what would happen if you poured the spam into the box?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 6, command: "can you pour things?", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 6, command: "pour the plate into the cracker box", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 6, command: "put the orange on the plate", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 6, command: "put the box on the plate", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: cracker_box, target: plate}}
+  - {heldout: true, batch: 6, command: "thank you, that was great", scene: tabletop, expect: reply}
+  - {heldout: true, batch: 6, command: "xq zzv plorp", scene: tabletop, expect: clarify}
+  - {heldout: true, batch: 6, command: "put the apple on the plate, then pour the spam into the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_pour, bindings: {source: potted_meat_can, target: cracker_box}}]}
+  - {heldout: true, batch: 6, command: "move the apple to the plate and the meat can to the cracker box", scene: tabletop, expect: plan, steps: [{expect: match, skill: pick_and_place, bindings: {object: apple, target: plate}}, {expect: match, skill: pick_and_place, bindings: {object: potted_meat_can, target: cracker_box}}]}
+  - {heldout: true, batch: 6, command: "place the master chef can on the cracker box", scene: tabletop, expect: match, skill: pick_and_place, bindings: {object: master_chef_can, target: cracker_box}}
+  - {heldout: true, batch: 6, command: "pour the apple into the plate", scene: tabletop, expect: clarify}
