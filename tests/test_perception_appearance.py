@@ -150,3 +150,25 @@ def test_the_default_appearance_comes_from_the_environment(monkeypatch):
     monkeypatch.setenv("CLASP_APPEARANCE", "psychedelic")
     with pytest.raises(ValueError, match="CLASP_APPEARANCE"):
         World()
+
+
+@pytest.mark.parametrize("label, rgb", [("apple", (0.35, 0.65, 0.20)),       # a green apple
+                                        ("apple", (0.70, 0.20, 0.15)),       # the issue's shade
+                                        ("cracker_box", (0.15, 0.25, 0.75))])  # a blue box
+def test_a_colour_vision_never_saw_does_not_make_an_object_vanish(label, rgb):
+    """Repainted flat in a colour outside the randomization, the object is still found, where
+    it is, with its label: detection keys on geometry and the classifier, not one colour."""
+    import pybullet as pb
+
+    from core.evaluation.trials import perceive
+
+    with World(seed=7003) as w:
+        w.load_scene(make_scene("tabletop", seed=7003))
+        body = w.bodies[label]
+        for link in range(-1, pb.getNumJoints(body, physicsClientId=w.client)):
+            pb.changeVisualShape(body, link, rgbaColor=[*rgb, 1.0], textureUniqueId=-1,
+                                 physicsClientId=w.client)
+        truth = {o["label"]: np.asarray(o["position"]) for o in w.objects_truth()}
+        det = perceive(w, "vision", 1).get(label)
+        assert det is not None
+        assert np.linalg.norm(np.asarray(det.position) - truth[label]) < 0.01
