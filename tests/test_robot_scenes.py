@@ -88,3 +88,17 @@ def test_containers_hold_particles():
         assert len(pts) == 10
         assert np.all(np.abs(local[:, :2]).max(axis=0) < [0.021, 0.0445])  # inside the walls
         assert np.all(local[:, 2] < 0)  # resting on the can's bottom
+
+
+def test_every_seed_of_every_scene_lays_out_without_overlap():
+    """A seed is a user's `/scene NAME --seed N`: none may fail (26 and 87 of `tabletop` did,
+    2.6 % of its seeds, before the sequential fallback)."""
+    from core.robot.scenes import _footprint, scene_names
+
+    for name in scene_names():
+        for seed in [26, 87, *range(1000, 1150)]:
+            spec = make_scene(name, seed=seed)
+            xy = [(o.label, o.position[:2]) for o in spec.objects]
+            for i, (a, pa) in enumerate(xy):
+                for b, pb in xy[i + 1:]:
+                    assert np.hypot(*(np.asarray(pa) - pb)) > _footprint(a) + _footprint(b)
