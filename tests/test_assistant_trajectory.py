@@ -113,3 +113,29 @@ def test_equivalent_frames_of_a_symmetric_object(label, count):
         d = [abs(np.angle(np.exp(1j * (y + 0.8)))) for y in yaws]
         assert d[0] == min(d)
     assert len({round(float(np.angle(np.exp(1j * y))), 6) for y in yaws}) == count
+
+
+def test_a_path_that_needs_the_wrist_at_its_limit_is_not_feasible():
+    """A hand turned so far that the wrist sits at its limit is reported pinned (the controller
+    cannot follow once the path asks a little more), unless a posture clear of every limit
+    reaches it; a path in the wrist's comfortable range is feasible."""
+    from core.robot.model import PandaModel
+    from core.robot.plan import PINNED
+
+    m = PandaModel()
+    n = 20
+    s = np.linspace(0, 1, n)
+    q = np.concatenate([HOME[:7], [0.04, 0.04]])
+    q[6] = m.upper[6] - 0.02  # the last joint 1 degree from its limit
+    p, R = m.fk(q)
+    path = np.broadcast_to(p, (n, 3)).copy()
+    plan = plan_joints(s * 5, path, np.broadcast_to(R, (n, 3, 3)), q[:7], samples=8)
+    clear = np.all((plan.q > m.lower + PINNED) & (plan.q < m.upper - PINNED), axis=1)
+    np.testing.assert_array_equal(plan.pinned, ~clear)
+    assert plan.feasible == bool(clear.all() and not plan.unreachable.any())
+    assert plan.pinned.any() or plan.feasible  # never feasible while leaning on a limit
+    q[6] = 0.3  # the same hand position, the wrist well inside its range
+    p, R = m.fk(q)
+    plan = plan_joints(s * 5, np.broadcast_to(p, (n, 3)).copy(),
+                       np.broadcast_to(R, (n, 3, 3)), q[:7], samples=8)
+    assert plan.feasible and not plan.pinned.any()

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.robot.ik import POSITION_TOL, ROTATION_TOL, solve_ik
+from core.robot.ik import LIMIT_MARGIN, POSITION_TOL, ROTATION_TOL, solve_ik
 from core.robot.model import PandaModel
 
 __all__ = ["SAMPLES", "JointPlan", "plan_joints"]
@@ -26,6 +26,11 @@ SAMPLES = 48
 REACH_TOL = (4 * POSITION_TOL, 4 * ROTATION_TOL)
 """A sample counts as unreachable beyond this position (m) and rotation (rad) error of the best
 posture (looser than an IK solution: the impedance controller tolerates a few millimetres)."""
+PINNED = 2 * LIMIT_MARGIN
+"""A posture with a joint this close to its limit (rad) is *pinned*: the inverse kinematics
+reached the pose by leaning on the limit (it keeps :data:`~core.robot.ik.LIMIT_MARGIN` clear),
+which the impedance controller cannot follow once the path asks a little more of that joint
+(the pose suite's dev run: a wrist held at its limit for 8 s, then a 100 mm tracking stop)."""
 
 
 @dataclass
@@ -40,6 +45,8 @@ class JointPlan:
         The posture solved at each sample (the best found where none reaches).
     unreachable : ndarray of bool, shape (K,)
         No posture within the joint limits reaches the pose within :data:`REACH_TOL`.
+    pinned : ndarray of bool, shape (K,)
+        The posture has a joint within :data:`PINNED` of its limit.
     travel : float
         Summed absolute joint motion along the path (rad).
     """
@@ -48,14 +55,21 @@ class JointPlan:
     q: np.ndarray
     unreachable: np.ndarray
     travel: float
+    pinned: np.ndarray | None = None
 
     @property
     def feasible(self) -> bool:
-        return not bool(self.unreachable.any())
+        """Every sample reached, none with a joint pinned at its limit."""
+        return not bool(self.unreachable.any() or self._pinned().any())
+
+    def _pinned(self) -> np.ndarray:
+        return np.zeros_like(self.unreachable) if self.pinned is None else self.pinned
 
     def cost(self) -> float:
-        """Unreachable samples first (each as a full turn of every joint), then joint travel."""
-        return float(self.unreachable.sum()) * 7 * 2 * np.pi + self.travel
+        """Unreachable samples first (each as a full turn of every joint), then pinned ones
+        (each as a full turn of one joint), then joint travel."""
+        return (float(self.unreachable.sum()) * 7 * 2 * np.pi
+                + float((self._pinned() & ~self.unreachable).sum()) * 2 * np.pi + self.travel)
 
 
 _MODEL: PandaModel | None = None
@@ -83,20 +97,27 @@ def plan_joints(time, position, rotation, q0, samples: int = SAMPLES) -> JointPl
     if _MODEL is None:
         _MODEL = PandaModel()
     idx = np.unique(np.linspace(0, len(time) - 1, min(samples, len(time))).round().astype(int))
+    lo, hi = _MODEL.lower + PINNED, _MODEL.upper - PINNED
     q = np.asarray(q0, float)[:7].copy()
-    qs, bad = [], []
+    qs, bad, pinned = [], [], []
     for i in idx:
         res = solve_ik(position[i], rotation[i], starts=[q], iterations=60)
-        if not res.ok:  # a jump to another posture may still reach it
+        if not res.ok or _is_pinned(res.q, lo, hi):  # another posture may reach it, freely
             alt = solve_ik(position[i], rotation[i], starts=[q, *_starts()], iterations=100)
-            if alt.ok or alt.position_error < res.position_error:
+            if (alt.ok and not _is_pinned(alt.q, lo, hi)) or (
+                    not res.ok and alt.position_error < res.position_error):
                 res = alt
         qs.append(res.q)
         bad.append(res.position_error > REACH_TOL[0] or res.rotation_error > REACH_TOL[1])
+        pinned.append(_is_pinned(res.q, lo, hi))
         q = res.q
     qs = np.array(qs)
     travel = float(np.abs(np.diff(np.vstack([np.asarray(q0, float)[:7], qs]), axis=0)).sum())
-    return JointPlan(np.asarray(time, float)[idx], qs, np.array(bad), travel)
+    return JointPlan(np.asarray(time, float)[idx], qs, np.array(bad), travel, np.array(pinned))
+
+
+def _is_pinned(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    return bool(np.any(q < lo) or np.any(q > hi))
 
 
 def _starts():
