@@ -79,7 +79,7 @@ def test_clean_turns_randomized_appearance_off_for_the_run(monkeypatch, tmp_path
     from clasp_tui.cli import main
     from core.robot.appearance import ENVIRONMENT, default_appearance
 
-    monkeypatch.delenv(ENVIRONMENT, raising=False)
+    monkeypatch.setenv(ENVIRONMENT, "randomized")  # restored (unset) after the test
     assert default_appearance() == "randomized"
     assert main(["run", str(tmp_path / "absent.txt"), "--library", str(tmp_path / "lib")]) == 2
     assert default_appearance() == "randomized"

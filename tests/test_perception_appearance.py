@@ -155,13 +155,15 @@ def test_the_default_appearance_comes_from_the_environment(monkeypatch):
 @pytest.mark.parametrize("label, rgb", [("apple", (0.35, 0.65, 0.20)),       # a green apple
                                         ("apple", (0.70, 0.20, 0.15)),       # the issue's shade
                                         ("cracker_box", (0.15, 0.25, 0.75))])  # a blue box
-def test_a_colour_vision_never_saw_does_not_make_an_object_vanish(label, rgb):
+def test_a_colour_vision_never_saw_does_not_make_an_object_vanish(label, rgb, monkeypatch):
     """Repainted flat in a colour outside the randomization, the object is still found, where
     it is, with its label: detection keys on geometry and the classifier, not one colour."""
     import pybullet as pb
 
     from core.evaluation.trials import perceive
+    from core.robot.appearance import ENVIRONMENT
 
+    monkeypatch.delenv(ENVIRONMENT, raising=False)  # the default, randomized workcell
     with World(seed=7003) as w:
         w.load_scene(make_scene("tabletop", seed=7003))
         body = w.bodies[label]
