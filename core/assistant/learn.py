@@ -71,24 +71,27 @@ def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str 
     return TPKMP.fit(demos, frames=list(schema.object_order), **{**LEARN_HYPER, **hyper})
 
 
+def _demonstrated_frames(recordings: list[Recording], schema: SkillSchema,
+                         convention: str) -> tuple[list[dict], dict[str, str]]:
+    """Each recording's frames (role -> Frame) and the role -> label map of the schema."""
+    labels = {role: schema.parameters[role].object for role in schema.object_order}
+    frames = [recording_frames(r.objects, labels, convention=convention,
+                               placements=placements(schema)) for r in recordings]
+    return frames, labels
+
+
 def frame_yaws(recordings: list[Recording], schema: SkillSchema,
                convention: str = HELD_ANCHOR) -> dict[str, float]:
     """The demonstrated mean yaw of each frame with a discrete symmetry (see
     :func:`core.assistant.frames.demonstrated_yaws`), for the skill's provenance."""
-    labels = {role: schema.parameters[role].object for role in schema.object_order}
-    frames = [recording_frames(r.objects, labels, convention=convention,
-                               placements=placements(schema)) for r in recordings]
-    return demonstrated_yaws(frames, labels)
+    return demonstrated_yaws(*_demonstrated_frames(recordings, schema, convention))
 
 
 def frame_bearings(recordings: list[Recording], schema: SkillSchema,
                    convention: str = HELD_ANCHOR) -> dict[str, float]:
     """The demonstrated mean bearing of each frame symmetric about z (see
     :func:`core.assistant.frames.demonstrated_bearings`), for the skill's provenance."""
-    labels = {role: schema.parameters[role].object for role in schema.object_order}
-    frames = [recording_frames(r.objects, labels, convention=convention,
-                               placements=placements(schema)) for r in recordings]
-    return demonstrated_bearings(frames, labels)
+    return demonstrated_bearings(*_demonstrated_frames(recordings, schema, convention))
 
 
 def learn_skill(
