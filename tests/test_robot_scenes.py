@@ -102,3 +102,54 @@ def test_every_seed_of_every_scene_lays_out_without_overlap():
             for i, (a, pa) in enumerate(xy):
                 for b, pb in xy[i + 1:]:
                     assert np.hypot(*(np.asarray(pa) - pb)) > _footprint(a) + _footprint(b)
+
+
+@pytest.mark.parametrize("label", ["master_chef_can", "cracker_box", "potted_meat_can",
+                                   "bearing_ring", "ring_box"])
+def test_walls_are_closed_all_round(label):
+    """Rays from the middle of a container (or the ring's hole) out to every direction hit its
+    wall: PyBullet drops the children of a compound shape beyond 16, and the master chef can
+    (a bottom disc and 16 wall segments) had lost one, a 22 deg hole at its side."""
+    import pybullet as p
+
+    from core.robot.bodies import spawn_object
+
+    with World(appearance="clean") as world:
+        body = spawn_object(world.client, label, [0.5, 0.0, 0.5], [0, 0, 0, 1])
+        angles = np.radians(np.arange(0.0, 360.0, 0.5))
+        h = model_for(label).size[2]
+        for z in 0.5 + np.array([-0.3, 0.0, 0.3]) * h:
+            start = [[0.5, 0.0, z]] * len(angles)
+            end = [[0.5 + 0.3 * np.cos(a), 0.3 * np.sin(a), z] for a in angles]
+            hits = p.rayTestBatch(start, end, physicsClientId=world.client)
+            missed = [round(float(np.degrees(a)), 1) for a, h in zip(angles, hits, strict=True)
+                      if h[0] != body]
+            assert not missed, f"{label}: no wall at {missed[:3]}...{missed[-3:]} deg"
+
+
+def test_particles_thrown_into_the_can_stay_in():
+    """A particle falling into the master chef can at up to 2 m/s, from any direction, stays in."""
+    import pybullet as p
+
+    from core.robot.bodies import PARTICLE_RADIUS, spawn_object
+
+    with World(appearance="clean") as world:
+        c = world.client
+        centre = np.array([0.5, 0.1, 0.0])
+        spawn_object(c, "master_chef_can", centre + [0, 0, 0.0695], [0, 0, 0, 1])
+        world.step(100)
+        ball = p.createCollisionShape(p.GEOM_SPHERE, radius=PARTICLE_RADIUS, physicsClientId=c)
+        escaped = []
+        for speed in (0.5, 1.0, 2.0):
+            for a in np.radians(np.arange(0.0, 360.0, 22.5) + 11.0):
+                b = p.createMultiBody(0.002, ball, -1, (centre + [0, 0, 0.16]).tolist(),
+                                      useMaximalCoordinates=True, physicsClientId=c)
+                p.resetBaseVelocity(b, [speed * np.cos(a), speed * np.sin(a), -1.5],
+                                    physicsClientId=c)
+                for _ in range(500):
+                    p.stepSimulation(physicsClientId=c)
+                q = np.asarray(p.getBasePositionAndOrientation(b, physicsClientId=c)[0])
+                if np.hypot(*(q - centre)[:2]) > 0.051:
+                    escaped.append((speed, round(float(np.degrees(a)))))
+                p.removeBody(b, physicsClientId=c)
+        assert not escaped

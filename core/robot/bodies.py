@@ -28,6 +28,12 @@ SHAFT_FRICTION = 0.3
 PARTICLE_RADIUS = 0.005
 PARTICLE_MASS = 0.002
 _SEGMENTS = 16
+"""Wall segments of a ring or an open cylinder (an open cylinder with its bottom disc gets one
+fewer, see :data:`MAX_PARTS`)."""
+MAX_PARTS = 16
+"""PyBullet keeps at most 16 children of a compound shape and silently drops the rest (an open
+cylinder of 16 wall segments on a bottom disc lost its last segment: a 22 deg hole in the master
+chef can's wall that particles poured out of)."""
 _MAX_COLOURED = 16
 
 
@@ -63,9 +69,10 @@ def _shapes(model: ObjectModel) -> list[dict]:
             z0, hz = t / 2, h - t - 2e-4
             parts.append({"type": p.GEOM_CYLINDER, "radius": r_out, "length": t,
                           "pos": (0, 0, -h / 2 + t / 2)})
-        half_len = r_out * np.tan(np.pi / _SEGMENTS)
-        for k in range(_SEGMENTS):
-            a = 2 * np.pi * k / _SEGMENTS
+        n = MAX_PARTS - len(parts)
+        half_len = r_out * np.tan(np.pi / n)
+        for k in range(n):
+            a = 2 * np.pi * k / n
             rm = r_out - t / 2
             parts.append({"type": p.GEOM_BOX, "half": (t / 2, half_len, hz / 2),
                           "pos": (rm * np.cos(a), rm * np.sin(a), z0),
@@ -93,6 +100,8 @@ def paint(client: int, body: int, link: int, image: np.ndarray) -> None:
 
 
 def _arrays(parts: list[dict], rgba, client: int, visual: bool = True) -> tuple[int, int]:
+    if len(parts) > MAX_PARTS:
+        raise ValueError(f"{len(parts)} parts in one compound shape; PyBullet keeps {MAX_PARTS}")
     kinds = [q["type"] for q in parts]
     radii = [q.get("radius", 0.0) for q in parts]
     halves = [q.get("half", (0, 0, 0)) for q in parts]
