@@ -139,3 +139,42 @@ def test_a_path_that_needs_the_wrist_at_its_limit_is_not_feasible():
     plan = plan_joints(s * 5, np.broadcast_to(p, (n, 3)).copy(),
                        np.broadcast_to(R, (n, 3, 3)), q[:7], samples=8)
     assert plan.feasible and not plan.pinned.any()
+
+
+def test_the_hand_turned_half_a_turn_holds_the_same_way_and_frees_a_pinned_wrist():
+    """The turned trajectory keeps every position and approach axis and reverses the fingers'
+    axes (closed form); a path that pins the last joint at its limit becomes feasible turned
+    (joint 7 half a turn away), as plan_execution then chooses it."""
+    from core.assistant.trajectory import hand_turned
+    from core.robot.model import PandaModel
+
+    t = _traj(lambda s: 0.01)
+    turned = hand_turned(t)
+    R, Rt = quat_to_matrix(t.quaternion), quat_to_matrix(turned.quaternion)
+    np.testing.assert_array_equal(turned.position, t.position)
+    np.testing.assert_allclose(Rt[:, :, 2], R[:, :, 2], atol=1e-12)
+    np.testing.assert_allclose(Rt[:, :, :2], -R[:, :, :2], atol=1e-12)
+    back = quat_to_matrix(hand_turned(turned).quaternion)
+    np.testing.assert_allclose(back, R, atol=1e-12)
+
+    m = PandaModel()
+    n = 20
+    s = np.linspace(0, 1, n)
+    q = np.concatenate([HOME[:7], [0.04, 0.04]])
+    q[6] = m.upper[6] - 0.02
+    p, R0 = m.fk(q)
+    path = Trajectory(s, np.broadcast_to(p, (n, 3)).copy(),
+                      np.broadcast_to(rotation_quaternion(R0), (n, 4)).copy(),
+                      np.full(n, 0.08), np.zeros((n, 7, 7)), 5.0)
+    plain = plan_joints(s * 5, path.position, quat_to_matrix(path.quaternion), q[:7], samples=8)
+    other = hand_turned(path)
+    freed = plan_joints(s * 5, other.position, quat_to_matrix(other.quaternion), q[:7],
+                        samples=8)
+    assert not plain.feasible and freed.feasible
+    assert q[6] - freed.q[-1, 6] > np.pi / 2  # joint 7 turned back, clear of its limit
+
+
+def rotation_quaternion(R: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(R).as_quat()

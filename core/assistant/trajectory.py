@@ -192,10 +192,13 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     With ``symmetric``, the equivalent frame sets of the bound symmetric objects
     (:func:`core.assistant.frames.skill_frame_choices`, best guess first) are screened in turn
     for the arm's reach along the predicted path (:func:`core.robot.plan.plan_joints` at
-    :data:`SCREEN_SAMPLES` samples): the first the arm reaches everywhere runs (else the one
-    with the fewest unreachable samples, then the least joint travel). A box turned so that its
-    demonstrated end would need the wrist past its limits is taken by its other end, a can on
-    the far side is poured into from a side the arm reaches, as a person would.
+    :data:`SCREEN_SAMPLES` samples), each as demonstrated and then with the hand turned half
+    a turn about its axis (:func:`hand_turned`: the parallel gripper holds an object the same
+    either way, but the wrist and elbow change): the first the arm reaches everywhere runs
+    (else the one with the fewest unreachable samples, then the least joint travel). A box
+    turned so that its demonstrated end would need the wrist past its limits is taken by its
+    other end or with the hand the other way up, a can on the far side is poured into from a
+    side the arm reaches, as a person would.
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.plan import plan_joints
@@ -208,18 +211,34 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     T = max(100, int(skill.duration * samples_per_second))
     best = None
     for frames in choices[:MAX_CHOICES]:
-        traj = leave_from(bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T))),
-                          *start)
-        if len(choices) == 1:
-            best = (traj, frames, None)
-            break
-        quick = plan_joints(traj.phase * traj.duration, traj.position,
-                            quat_to_matrix(traj.quaternion), q0, samples=SCREEN_SAMPLES)
-        if best is None or quick.cost() < best[2].cost() - 1e-9:
-            best = (traj, frames, quick)
-        if quick.feasible:
+        predicted = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
+        for turned in (False, True):
+            traj = leave_from(hand_turned(predicted) if turned else predicted, *start)
+            quick = plan_joints(traj.phase * traj.duration, traj.position,
+                                quat_to_matrix(traj.quaternion), q0, samples=SCREEN_SAMPLES)
+            if best is None or quick.cost() < best[2].cost() - 1e-9:
+                best = (traj, frames, quick)
+            if quick.feasible:
+                break
+        if best[2].feasible:
             break
     traj, frames, _ = best
     plan = plan_joints(traj.phase * traj.duration, traj.position,
                        quat_to_matrix(traj.quaternion), q0)
     return Execution(traj, frames, plan, len(choices))
+
+
+HALF_TURN = np.array([0.0, 0.0, 1.0, 0.0])
+"""Half a turn about the TCP's z axis (the approach axis), ``[x, y, z, w]``."""
+
+
+def hand_turned(traj: Trajectory) -> Trajectory:
+    """``traj`` with the hand turned half a turn about its approach axis at every sample.
+
+    The Panda's two fingers are alike, so the gripper's pose and the turned one hold an object
+    identically (the same fingertip contact points, swapped): the object moves the same, while
+    the arm reaches the turned pose with joint 7 half a turn away, often another wrist and elbow.
+    """
+    turned = quat_multiply(traj.quaternion, np.broadcast_to(HALF_TURN, traj.quaternion.shape))
+    return Trajectory(traj.phase, traj.position, turned, traj.gripper, traj.covariance,
+                      traj.duration)
