@@ -229,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     library = args.library or os.environ.get(LIBRARY_ENV) or None
     try:
         if args.command == "run":
-            from core.assistant.runner import run_file
+            from clasp_tui.headless import run_file
 
             src = _resolve_scene(args.command, args.scene)
             return run_file(args.file, library=library, as_json=args.json,
@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
                             yes=args.yes)
         if args.command == "decide":
             os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small products: 1 thread
-            from core.assistant.runner import decide_main
+            from clasp_tui.headless import decide_main
 
             src = _resolve_scene(args.command, args.scene)
             return decide_main(args.cmd, scene=src.arg, library=library, as_json=args.json,

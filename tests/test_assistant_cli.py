@@ -17,8 +17,9 @@ import pytest
 import yaml
 
 from clasp_tui.cli import main
+from clasp_tui.headless import run_file
 from core import __version__
-from core.assistant.runner import RunSummary, classify, run_file
+from core.assistant.runner import RunSummary, classify
 from core.assistant.scene_source import resolve_scene
 from core.perception.manual import SceneFileError, load_scene_file
 from core.robot.scenes import SCENES

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from core.assistant.runner import run_file
+from clasp_tui.headless import run_file
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -9,7 +9,8 @@ import json
 
 import pytest
 
-from core.assistant.runner import read_command_lines, run_file
+from clasp_tui.headless import run_file
+from core.assistant.runner import read_command_lines
 from core.assistant.session import Assistant
 from core.assistant.text import MAX_LINE, QUOTE_LIMIT, clean_line, quote
 from skill_library import SkillLibrary

@@ -19,7 +19,7 @@ import pytest
 import yaml
 from library_support import make_skill, predict, single_blas_thread
 
-from core.assistant.runner import run_file
+from clasp_tui.headless import run_file
 from core.robot.recording import Recording, RecordingError
 from core.tpkmp import TPKMP
 from core.tpkmp.serial import FieldError
