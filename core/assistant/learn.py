@@ -22,7 +22,8 @@ from core.vlm.schema import SkillSchema
 from skill_library.library import SkillLibrary
 from skill_library.skill import Skill, make_provenance
 
-__all__ = ["MAX_DEMOS", "MIN_DEMOS", "LearningError", "fit_model", "learn_skill", "unique_name"]
+__all__ = ["MAX_DEMOS", "MIN_DEMOS", "LearningError", "fit_model", "frame_references",
+           "learn_skill", "unique_name"]
 
 MIN_DEMOS = 2
 MAX_DEMOS = 5
@@ -80,18 +81,15 @@ def _demonstrated_frames(recordings: list[Recording], schema: SkillSchema,
     return frames, labels
 
 
-def frame_yaws(recordings: list[Recording], schema: SkillSchema,
-               convention: str = HELD_ANCHOR) -> dict[str, float]:
-    """The demonstrated mean yaw of each frame with a discrete symmetry (see
-    :func:`core.assistant.frames.demonstrated_yaws`), for the skill's provenance."""
-    return demonstrated_yaws(*_demonstrated_frames(recordings, schema, convention))
-
-
-def frame_bearings(recordings: list[Recording], schema: SkillSchema,
-                   convention: str = HELD_ANCHOR) -> dict[str, float]:
-    """The demonstrated mean bearing of each frame symmetric about z (see
-    :func:`core.assistant.frames.demonstrated_bearings`), for the skill's provenance."""
-    return demonstrated_bearings(*_demonstrated_frames(recordings, schema, convention))
+def frame_references(recordings: list[Recording], schema: SkillSchema,
+                     convention: str = HELD_ANCHOR) -> dict[str, dict[str, float]]:
+    """The provenance's demonstrated references of the symmetric frames, from one pass over the
+    recordings' frames: ``frame_yaw`` the mean yaw of each frame with a discrete symmetry
+    (:func:`core.assistant.frames.demonstrated_yaws`), ``frame_bearing`` the mean bearing of
+    each frame symmetric about z (:func:`core.assistant.frames.demonstrated_bearings`)."""
+    frames = _demonstrated_frames(recordings, schema, convention)
+    return {"frame_yaw": demonstrated_yaws(*frames),
+            "frame_bearing": demonstrated_bearings(*frames)}
 
 
 def learn_skill(
@@ -140,8 +138,7 @@ def learn_skill(
                   make_provenance(scene=scene or str(recordings[0].meta.get("scene", "")),
                                   demonstrator=demonstrator, n_demos=n,
                                   hyperparameters=dict(hyper or {}), frames=HELD_ANCHOR,
-                                  frame_yaw=frame_yaws(recordings, schema),
-                                  frame_bearing=frame_bearings(recordings, schema)))
+                                  **frame_references(recordings, schema)))
     library.add(skill, overwrite=True)
     emit(Event("skill_added", f"added **{name}** to the library: {schema.explanation}",
                {"skill": name, "schema": schema.to_dict()}))

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from core.assistant.frames import skill_frames
-from core.assistant.learn import MAX_DEMOS, fit_model, frame_bearings, frame_yaws
+from core.assistant.learn import MAX_DEMOS, fit_model, frame_references
 from skill_library.skill import Skill
 
 __all__ = ["COMMANDS", "add_demonstration", "add_recordings", "move_arm", "pin_via_point",
@@ -131,8 +131,7 @@ def add_recordings(assistant, name: str, recordings: list) -> Skill:
         f"{len(recordings)} more demonstrations"
     return _save(assistant, skill, recs, model,
                  f"retrained with {more} ({len(recs)} in all{dropped})",
-                 frame_yaw=frame_yaws(recs, skill.schema),
-                 frame_bearing=frame_bearings(recs, skill.schema))
+                 **frame_references(recs, skill.schema))
 
 
 def move_arm(assistant, target, seconds: float = 3.0) -> np.ndarray:

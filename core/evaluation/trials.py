@@ -246,14 +246,13 @@ def _train(job: dict, t0: float) -> dict:
 
 def _task_skill(lib, skill, recs, job: dict, source: str):
     """Retrain ``skill`` with the scripted task's own schema (the demonstrator knows its task)."""
-    from core.assistant.learn import fit_model, frame_bearings, frame_yaws
+    from core.assistant.learn import fit_model, frame_references
     from core.vlm.writer import schema_for_action
     from skill_library.skill import Skill
 
     schema = schema_for_action(job["task"], list(job["roles"].values()), skill.name)
     provenance = {**skill.provenance, "schema_source": source,
-                  "frame_yaw": frame_yaws(list(recs), schema),
-                  "frame_bearing": frame_bearings(list(recs), schema)}
+                  **frame_references(list(recs), schema)}
     fixed = Skill(skill.name, fit_model(list(recs), schema), schema, list(recs), provenance)
     lib.add(fixed, overwrite=True)
     return fixed
