@@ -194,8 +194,10 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     for the arm's reach along the predicted path (:func:`core.robot.plan.plan_joints` at
     :data:`SCREEN_SAMPLES` samples), each as demonstrated and then with the hand turned half
     a turn about its axis (:func:`hand_turned`: the parallel gripper holds an object the same
-    either way, but the wrist and elbow change): the first the arm reaches everywhere runs
-    (else the one with the fewest unreachable samples, then the least joint travel). A box
+    either way, but the wrist and elbow change): the first the arm reaches everywhere, with
+    no joint pinned at a limit, at the screen's samples and then at the full plan's, runs
+    (else the one with the fewest unreachable samples, then the fewest pinned, then the least
+    joint travel). A box
     turned so that its demonstrated end would need the wrist past its limits is taken by its
     other end or with the hand the other way up, a can on the far side is poured into from a
     side the arm reaches, as a person would.
@@ -214,17 +216,20 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         predicted = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
         for turned in (False, True):
             traj = leave_from(hand_turned(predicted) if turned else predicted, *start)
-            quick = plan_joints(traj.phase * traj.duration, traj.position,
-                                quat_to_matrix(traj.quaternion), q0, samples=SCREEN_SAMPLES)
+            args = (traj.phase * traj.duration, traj.position, quat_to_matrix(traj.quaternion),
+                    q0)
+            quick = plan_joints(*args, samples=SCREEN_SAMPLES)
+            plan = None
+            if quick.feasible:  # confirmed on the full plan's samples before it is taken
+                plan = plan_joints(*args)
+                if plan.feasible:
+                    return Execution(traj, frames, plan, len(choices))
             if best is None or quick.cost() < best[2].cost() - 1e-9:
-                best = (traj, frames, quick)
-            if quick.feasible:
-                break
-        if best[2].feasible:
-            break
-    traj, frames, _ = best
-    plan = plan_joints(traj.phase * traj.duration, traj.position,
-                       quat_to_matrix(traj.quaternion), q0)
+                best = (traj, frames, quick, plan)
+    traj, frames, _, plan = best
+    if plan is None:
+        plan = plan_joints(traj.phase * traj.duration, traj.position,
+                           quat_to_matrix(traj.quaternion), q0)
     return Execution(traj, frames, plan, len(choices))
 
 
