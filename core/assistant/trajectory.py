@@ -161,6 +161,9 @@ class Execution:
         The frames it was predicted for.
     plan : JointPlan
         Postures along it (:func:`core.robot.plan.plan_joints`).
+    touching : int
+        Plan samples whose posture touches an object it should not
+        (:meth:`core.robot.clearance.PlanningScene.collisions`).
     choices : int
         How many equivalent frame sets were weighed (1: no symmetric object).
     """
@@ -168,6 +171,7 @@ class Execution:
     trajectory: Trajectory
     frames: dict
     plan: object
+    touching: int
     choices: int
 
     @property
@@ -195,14 +199,17 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     :data:`SCREEN_SAMPLES` samples), each as demonstrated and then with the hand turned half
     a turn about its axis (:func:`hand_turned`: the parallel gripper holds an object the same
     either way, but the wrist and elbow change): the first the arm reaches everywhere, with
-    no joint pinned at a limit, at the screen's samples and then at the full plan's, runs
-    (else the one with the fewest unreachable samples, then the fewest pinned, then the least
-    joint travel). A box
+    no joint pinned at a limit and touching nothing, at the screen's samples and then at the
+    full plan's, runs
+    (else the one with the fewest unreachable or colliding samples, then the fewest pinned,
+    then the least joint travel). Colliding: a posture of the plan puts the arm or the hand
+    into an object (:class:`core.robot.clearance.PlanningScene`, built from the observation). A box
     turned so that its demonstrated end would need the wrist past its limits is taken by its
     other end or with the hand the other way up, a can on the far side is poured into from a
     side the arm reaches, as a person would.
     """
     from core.assistant.frames import skill_frame_choices
+    from core.robot.clearance import PlanningScene
     from core.robot.plan import plan_joints
     from core.tpkmp.poses import quat_to_matrix
 
@@ -211,26 +218,40 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     start = world.arm.tcp_pose()
     q0 = np.asarray(world.arm.q[:7], float)
     T = max(100, int(skill.duration * samples_per_second))
+
+    def check(traj: Trajectory, samples: int | None = None) -> tuple:
+        """The plan at ``samples`` path samples and how many of them touch an object."""
+        time = traj.phase * traj.duration
+        plan = plan_joints(time, traj.position, quat_to_matrix(traj.quaternion), q0,
+                           **({} if samples is None else {"samples": samples}))
+        i = np.searchsorted(time, plan.time - 1e-9)
+        touching = int(scene.collisions(plan.q, traj.position[i], traj.quaternion[i],
+                                        traj.gripper[i]).sum())
+        return plan, touching
+
     best = None
-    for frames in choices[:MAX_CHOICES]:
-        predicted = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
-        for turned in (False, True):
-            traj = leave_from(hand_turned(predicted) if turned else predicted, *start)
-            args = (traj.phase * traj.duration, traj.position, quat_to_matrix(traj.quaternion),
-                    q0)
-            quick = plan_joints(*args, samples=SCREEN_SAMPLES)
-            plan = None
-            if quick.feasible:  # confirmed on the full plan's samples before it is taken
-                plan = plan_joints(*args)
-                if plan.feasible:
-                    return Execution(traj, frames, plan, len(choices))
-            if best is None or quick.cost() < best[2].cost() - 1e-9:
-                best = (traj, frames, quick, plan)
-    traj, frames, _, plan = best
-    if plan is None:
-        plan = plan_joints(traj.phase * traj.duration, traj.position,
-                           quat_to_matrix(traj.quaternion), q0)
-    return Execution(traj, frames, plan, len(choices))
+    with PlanningScene(observation) as scene:
+        for frames in choices[:MAX_CHOICES]:
+            predicted = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
+            for turned in (False, True):
+                traj = leave_from(hand_turned(predicted) if turned else predicted, *start)
+                quick, touching = check(traj, SCREEN_SAMPLES)
+                full = None
+                if quick.feasible and not touching:  # confirmed on the full plan's samples
+                    full = check(traj)
+                    if full[0].feasible and not full[1]:
+                        return Execution(traj, frames, *full, len(choices))
+                cost = quick.cost() + touching * COLLISION_COST
+                if best is None or cost < best[0] - 1e-9:
+                    best = (cost, traj, frames, full)
+        _, traj, frames, full = best
+        plan, touching = full or check(traj)
+    return Execution(traj, frames, plan, touching, len(choices))
+
+
+COLLISION_COST = 7 * 2 * np.pi
+"""Screening cost of a path sample whose posture touches an object (as an unreachable one:
+either stops the run)."""
 
 
 HALF_TURN = np.array([0.0, 0.0, 1.0, 0.0])

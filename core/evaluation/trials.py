@@ -175,7 +175,7 @@ def _execute(spec: dict) -> dict:
         plan = plan_execution(skill, obs, bindings, world, symmetric=symmetric)
         out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
             f.quaternion[2], f.quaternion[3]))), 1) for role, f in plan.frames.items()}
-        out["plan"] = {"choices": plan.choices,
+        out["plan"] = {"choices": plan.choices, "touching_samples": plan.touching,
                        "unreachable_samples": int(plan.plan.unreachable.sum()),
                        "samples": len(plan.plan.unreachable)}
         traj = plan.trajectory
