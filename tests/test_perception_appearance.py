@@ -34,6 +34,22 @@ def test_looks_are_drawn_per_seed_within_the_shade_range():
         Appearance.named("fancy")
 
 
+def test_plain_training_scenes_are_flat_in_any_colour_under_the_default_light():
+    """The classifier's training data renders a share of its scenes as ``clean`` does, but in
+    flat looks whose colour is often not the catalogue's, so that hue names no class there."""
+    a = Appearance.training()
+    plain = [r for r in (a.draw((s, 0, s)) for s in range(300)) if r.plain]
+    assert 0.15 < len(plain) / 300 < 0.35
+    off = 0
+    for r in plain:
+        assert r.lighting is None
+        for label in ("apple", "cracker_box"):
+            look = r.look(label)
+            assert np.all(look.texture.reshape(-1, 3).std(axis=0) == 0), label  # no texture
+            off += np.linalg.norm(np.subtract(look.rgb, OBJECTS[label].rgba[:3])) > 0.25
+    assert off > 0.4 * 2 * len(plain)
+
+
 def test_textures_carry_print_and_mottling_not_a_flat_colour():
     rng = np.random.default_rng(0)
     for kind in TEXTURES:
@@ -152,25 +168,63 @@ def test_the_default_appearance_comes_from_the_environment(monkeypatch):
         World()
 
 
-@pytest.mark.parametrize("label, rgb", [("apple", (0.35, 0.65, 0.20)),       # a green apple
-                                        ("apple", (0.70, 0.20, 0.15)),       # the issue's shade
-                                        ("cracker_box", (0.15, 0.25, 0.75))])  # a blue box
-def test_a_colour_vision_never_saw_does_not_make_an_object_vanish(label, rgb, monkeypatch):
-    """Repainted flat in a colour outside the randomization, the object is still found, where
-    it is, with its label: detection keys on geometry and the classifier, not one colour."""
+OFF_HUES = [("apple", (0.35, 0.65, 0.20)),            # a green apple
+            ("apple", (0.70, 0.20, 0.15)),            # the issue's shade
+            ("apple", (0.95, 0.85, 0.30)),            # a yellow apple
+            ("cracker_box", (0.15, 0.25, 0.75)),      # a blue box
+            ("master_chef_can", (0.07, 0.07, 0.07))]  # a black can
+
+
+def _repaint(world, label: str, rgb) -> None:
+    """Every link of a body flat in ``rgb``, its texture removed."""
     import pybullet as pb
 
-    from core.evaluation.trials import perceive
-    from core.robot.appearance import ENVIRONMENT
+    body = world.bodies.get(label, world.distractors.get(label))
+    for link in range(-1, pb.getNumJoints(body, physicsClientId=world.client)):
+        pb.changeVisualShape(body, link, rgbaColor=[*rgb, 1.0], textureUniqueId=-1,
+                             physicsClientId=world.client)
 
-    monkeypatch.delenv(ENVIRONMENT, raising=False)  # the default, randomized workcell
-    with World(seed=7003) as w:
+
+@pytest.mark.parametrize("appearance", ["randomized", "clean"])
+@pytest.mark.parametrize("label, rgb", OFF_HUES)
+def test_a_colour_vision_never_saw_does_not_make_an_object_vanish(label, rgb, appearance):
+    """Repainted flat in a colour outside the randomization, the object is still found, where
+    it is, with its label, in the randomized workcell and in the flat ``clean`` rendering alike:
+    detection keys on geometry and the classifier, not one colour."""
+    from core.evaluation.trials import perceive
+
+    with World(seed=7003, appearance=appearance) as w:
         w.load_scene(make_scene("tabletop", seed=7003))
-        body = w.bodies[label]
-        for link in range(-1, pb.getNumJoints(body, physicsClientId=w.client)):
-            pb.changeVisualShape(body, link, rgbaColor=[*rgb, 1.0], textureUniqueId=-1,
-                                 physicsClientId=w.client)
+        _repaint(w, label, rgb)
         truth = {o["label"]: np.asarray(o["position"]) for o in w.objects_truth()}
-        det = perceive(w, "vision", 1).get(label)
-        assert det is not None
-        assert np.linalg.norm(np.asarray(det.position) - truth[label]) < 0.01
+        obs = perceive(w, "vision", 1)
+    assert label in obs, obs.labels()
+    assert np.linalg.norm(np.asarray(obs.get(label).position) - truth[label]) < 0.01
+
+
+@pytest.mark.parametrize("appearance", ["randomized", "clean"])
+def test_a_distractor_in_a_catalogue_colour_is_still_unknown(appearance):
+    """Hue does not name the class either way: a ball in the apple's red, a cereal box in the
+    cracker box's yellow and a cup in the master chef can's teal stay ``unknown``."""
+    from core.robot.clutter import DISTRACTORS, ClutterSpec, Distractor
+
+    painted = {"ball": "apple", "cereal_box": "cracker_box", "cup": "master_chef_can"}
+    items = []
+    for k, (name, like) in enumerate(painted.items()):
+        kind, size, _, _ = DISTRACTORS[name]
+        items.append(Distractor(name, kind, size, np.array([0.42 + 0.1 * k, -0.2 + 0.2 * k,
+                                                            size[2] / 2]),
+                                np.array([0.0, 0.0, 0.0, 1.0]), OBJECTS[like].rgba, "plain"))
+    spec = ClutterSpec("painted", [ObjectPlacement("plate", [0.36, 0.24])], seed=3,
+                       distractors=items)
+    with World(seed=3, appearance=appearance) as w:
+        w.load_scene(spec)
+        for name, like in painted.items():
+            _repaint(w, name, OBJECTS[like].rgba[:3])
+        truth = w.distractors_truth()
+        obs = Perception("vision", cameras=1).observe(w)
+    assert "plate" in obs
+    for d in truth:
+        near = [o for o in obs.objects
+                if np.linalg.norm(o.position[:2] - np.asarray(d["position"])[:2]) < 0.05]
+        assert near and all(o.label.startswith("unknown") for o in near), (d["name"], near)

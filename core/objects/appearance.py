@@ -17,9 +17,11 @@ as the bodies map them (:mod:`core.robot.visuals`): the lower :data:`SIDE_V` of 
 around the object's sides (``u`` along the perimeter, ``v`` up the height), the band above it
 covers the top and bottom faces (``u`` the angle, ``v`` the radius for round parts).
 
-Two spreads are defined: :data:`SCENE_SPREAD` (the workcell's own variation, what a scene seed
-draws) and :data:`TRAINING_SPREAD` (wider, for the perception classifier's synthetic data, so
-that it does not learn one palette). This module uses numpy only.
+Three spreads are defined: :data:`SCENE_SPREAD` (the workcell's own variation, what a scene seed
+draws), :data:`TRAINING_SPREAD` (wider, for the perception classifier's synthetic data, so that it
+does not learn one palette) and :data:`FLAT_TRAINING_SPREAD` (the training data's plainly lit
+scenes: flat, untextured looks, most of them in any colour, so that an object repainted flat in a
+colour it never had is still known by its shape). This module uses numpy only.
 """
 
 from __future__ import annotations
@@ -31,8 +33,8 @@ import numpy as np
 
 from core.objects.catalogue import ObjectModel, model_for
 
-__all__ = ["SCENE_SPREAD", "SIDE_V", "TEXTURES", "TRAINING_SPREAD", "Look", "Spread",
-           "draw_look", "noise_field", "texture_image"]
+__all__ = ["FLAT_TRAINING_SPREAD", "SCENE_SPREAD", "SIDE_V", "TEXTURES", "TRAINING_SPREAD",
+           "Look", "Spread", "draw_look", "noise_field", "texture_image"]
 
 TEXTURES = ("print", "mottled", "glaze", "brushed", "painted", "plain")
 SIDE_V = 0.7
@@ -53,17 +55,24 @@ class Spread:
         Largest rotation of the hue (fraction of the colour circle, both ways).
     random_colour : float
         Probability that the body colour is replaced by a uniformly random one.
+    flat : float
+        Probability that the look has no texture: the body colour alone (parts too).
     """
 
     shade: tuple[float, float] = (0.8, 1.2)
     hue_shift: float = 0.0
     random_colour: float = 0.0
+    flat: float = 0.0
 
 
 SCENE_SPREAD = Spread()
 """The workcell's variation: every channel x U(0.8, 1.2), the texture drawn anew."""
-TRAINING_SPREAD = Spread(shade=(0.6, 1.4), hue_shift=0.08, random_colour=0.25)
-"""Synthetic training data: wider shades, hue shifts, and a quarter of the looks in any colour."""
+TRAINING_SPREAD = Spread(shade=(0.6, 1.4), hue_shift=0.08, random_colour=0.3, flat=0.15)
+"""Synthetic training data: wider shades, hue shifts, 30 % of the looks in any colour and 15 %
+without texture."""
+FLAT_TRAINING_SPREAD = Spread(shade=(0.85, 1.15), random_colour=0.6, flat=1.0)
+"""The training data's plainly lit scenes: flat looks, 60 % of them in any colour (catalogue
+objects and distractors alike, so that in a flat rendering the hue says nothing of the class)."""
 
 
 @dataclass(frozen=True)
@@ -129,10 +138,16 @@ def _random_colour(rng: np.random.Generator) -> np.ndarray:
                                         rng.uniform(0.25, 1.0)))
 
 
+def _any_colour(rng: np.random.Generator) -> np.ndarray:
+    """A body colour from the whole gamut, near-black and near-white included."""
+    return np.array(colorsys.hsv_to_rgb(rng.uniform(), rng.uniform(0.0, 1.0),
+                                        rng.uniform(0.04, 1.0)))
+
+
 def _body_colour(base, rng: np.random.Generator, spread: Spread) -> np.ndarray:
     rgb = np.asarray(base[:3], dtype=float)
     if rng.uniform() < spread.random_colour:
-        rgb = _random_colour(rng)
+        rgb = _any_colour(rng)
     if spread.hue_shift > 0:
         rgb = _hue_rotate(rgb, rng.uniform(-spread.hue_shift, spread.hue_shift))
     return np.clip(rgb * rng.uniform(*spread.shade, size=3), 0.0, 1.0)
@@ -258,9 +273,11 @@ def draw_look(model: ObjectModel | str, rng: np.random.Generator,
     """
     m = model_for(model) if isinstance(model, str) else model
     rgb = _body_colour(m.rgba, rng, spread)
-    tex = texture_image(getattr(m, "texture", "plain"), rgb, rng)
+    flat = spread.flat > 0 and rng.uniform() < spread.flat  # no draw at 0: scene looks unchanged
+    tex = texture_image("plain" if flat else getattr(m, "texture", "plain"), rgb, rng)
     parts = {}
     shaft = getattr(m, "params", {}).get("shaft_rgba")
     if shaft is not None:
-        parts["shaft"] = texture_image("brushed", _body_colour(shaft, rng, spread), rng)
+        parts["shaft"] = texture_image("plain" if flat else "brushed",
+                                       _body_colour(shaft, rng, spread), rng)
     return Look(m.label, tuple(float(v) for v in rgb), tex, parts)

@@ -4,9 +4,11 @@
 
 The paper's recipe in the workcell: domain-randomized renders of the catalogue objects
 (:meth:`core.robot.appearance.Appearance.training`: wider shades and hue shifts than the scenes,
-a quarter of the looks in any colour, random lights, calibration error and sensor noise), in
+looks in any colour and without texture, random lights, calibration error and sensor noise, and a
+quarter of the scenes rendered as ``clean`` is but in flat looks of any colour), in
 random scenes (clutter with distractors, objects lying down, the arm in view, the workcell's own
-layouts, objects stacked on others), seen by the two cameras moved a few centimetres from their
+layouts, objects stacked on others) and look-alike scenes (distractors shaped nearly like catalogue
+objects: :func:`lookalike_scene`), seen by the two cameras moved a few centimetres from their
 calibrated places. Each frame goes through the same segmentation as at run time
 (:func:`~core.perception.segmentation.segment`); a cluster's class is the body most of its pixels
 belong to in PyBullet's segmentation mask (used here only, to label the data): a catalogue label,
@@ -15,12 +17,14 @@ several bodies (an apple on the plate) also gives each body's part as a sample o
 the explain-away step of :mod:`~core.perception.vision` leaves it.
 
 The small CNN of :mod:`core.perception.classifier` is trained on the crops and features with torch
-(one thread, a few minutes) and written as plain arrays to ``core/perception/weights/
+(one thread, a few minutes; crops mirrored, and their colours shuffled, scaled and washed out:
+:func:`colour_mixing`) and written as plain arrays to ``core/perception/weights/
 classifier.npz``. Training seeds start at :data:`SEED_BASE`, far from every benchmark seed.
 
 Usage::
 
-    python -m core.perception.train [--scenes 900] [--epochs 30] [--data out/perception/data.npz]
+    python -m core.perception.train [--scenes 900] [--lookalike-scenes 250] [--epochs 30]
+                                    [--data out/perception/data.npz]
                                     [--weights core/perception/weights/classifier.npz]
 """
 
@@ -41,10 +45,16 @@ from core.perception.features import cluster_features
 from core.perception.segmentation import MIN_PIXELS, Cluster, segment
 from core.perception.selffilter import arm_model
 
-__all__ = ["CLASSES", "SEED_BASE", "generate", "main", "scene_for", "train"]
+__all__ = ["CLASSES", "LOOKALIKE_BASE", "SEED_BASE", "colour_mixing", "generate",
+           "lookalike_scene", "main", "scene_for", "train"]
 
 SEED_BASE = 1_000_000
 """Training scenes use seeds from here on (benchmarks use small seeds)."""
+LOOKALIKE_BASE = 2_000_000
+"""Seeds of the look-alike scenes (:func:`lookalike_scene`)."""
+LOOKALIKES = ["ball", "ball", "cereal_box", "toy_block", "book", "tape_roll", "cup", "mug"]
+"""Distractors drawn in look-alike scenes: shapes near a catalogue object's (the ball near the
+apple, drawn twice as often, the cereal box near the cracker box, the tape roll near the ring)."""
 CLASSES = [*OBJECTS, UNKNOWN, BACKGROUND]
 DATA = Path("out/perception/data.npz")
 CROP_SCALE = 85.0
@@ -91,6 +101,17 @@ def scene_for(seed: int):
     return spec
 
 
+def lookalike_scene(seed: int):
+    """A scene of catalogue objects beside distractors of similar shapes (:data:`LOOKALIKES`):
+    with hue no cue, size and shape must tell a ball from the apple."""
+    from core.robot.clutter import make_clutter
+
+    rng = np.random.default_rng([seed, 13])
+    return make_clutter(seed, n=int(rng.integers(4, 8)), distractors=int(rng.integers(2, 4)),
+                        lying=rng.uniform() < 0.3, arm=rng.uniform() < 0.2, lying_fraction=0.5,
+                        distractor_pool=LOOKALIKES)
+
+
 def _cameras(rng: np.random.Generator) -> list[Camera]:
     """The two default cameras, each moved up to 5 cm and aimed up to 5 cm off."""
     out = []
@@ -113,7 +134,7 @@ def scene_samples(seed: int) -> dict[str, np.ndarray]:
     from core.robot.world import World
 
     rng = np.random.default_rng([seed, 11])
-    spec = scene_for(seed)
+    spec = lookalike_scene(seed) if seed >= LOOKALIKE_BASE else scene_for(seed)
     crops, feats, labels, purity = [], [], [], []
     with World(seed=seed, appearance=Appearance.training()) as world:
         world.load_scene(spec, settle=0.1)
@@ -151,14 +172,17 @@ def scene_samples(seed: int) -> dict[str, np.ndarray]:
             "scene": np.full(n, seed, dtype=np.int64)}
 
 
-def generate(n_scenes: int, seed0: int = SEED_BASE, log=None) -> dict[str, np.ndarray]:
-    """Samples of ``n_scenes`` training scenes, concatenated."""
+def generate(n_scenes: int, seed0: int = SEED_BASE, log=None,
+             n_lookalike: int = 0) -> dict[str, np.ndarray]:
+    """Samples of ``n_scenes`` training scenes and ``n_lookalike`` look-alike scenes (seeds from
+    :data:`LOOKALIKE_BASE`), concatenated."""
     parts = []
     t0 = time.perf_counter()
-    for k in range(n_scenes):
-        parts.append(scene_samples(seed0 + k))
+    seeds = [seed0 + k for k in range(n_scenes)] + [LOOKALIKE_BASE + k for k in range(n_lookalike)]
+    for k, seed in enumerate(seeds):
+        parts.append(scene_samples(seed))
         if log and (k + 1) % 50 == 0:
-            log(f"{k + 1}/{n_scenes} scenes, {sum(len(p['labels']) for p in parts)} clusters, "
+            log(f"{k + 1}/{len(seeds)} scenes, {sum(len(p['labels']) for p in parts)} clusters, "
                 f"{time.perf_counter() - t0:.0f} s")
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
@@ -201,6 +225,27 @@ def _net(n_features: int, n_classes: int):
     return Net()
 
 
+def colour_mixing(rng: np.random.Generator, n: int, permute: float = 0.5,
+                  grey: float = 0.15) -> np.ndarray:
+    """Random colour transforms of crops, shape (n, 3, 3), applied to the colour channels.
+
+    Each is a gain per channel (0.8-1.2) times one overall (0.85-1.15); with probability
+    ``permute`` the channels are also shuffled (a red apple becomes a green or a blue one) and
+    with probability ``grey`` the colour is partly washed out towards its grey, so that hue alone
+    does not name a class.
+    """
+    eye = np.eye(3, dtype=np.float32)
+    out = np.empty((n, 3, 3), dtype=np.float32)
+    for k in range(n):
+        m = eye[rng.permutation(3)] if rng.uniform() < permute else eye.copy()
+        m = (rng.uniform(0.8, 1.2, 3) * rng.uniform(0.85, 1.15))[:, None] * m
+        if rng.uniform() < grey:
+            a = rng.uniform(0.3, 1.0)
+            m = (1 - a) * m + a * np.full((3, 3), 1 / 3, dtype=np.float32) @ m
+        out[k] = m
+    return out
+
+
 def train(data: dict[str, np.ndarray], epochs: int = 30, seed: int = 0,
           log=None) -> Classifier:
     """Train the classifier on samples (:func:`generate`); one torch thread."""
@@ -233,9 +278,9 @@ def train(data: dict[str, np.ndarray], epochs: int = 30, seed: int = 0,
             x, f, y = X[idx], F[idx], Y[idx]
             if rng.uniform() < 0.5:  # mirror images (labels and print read either way)
                 x = torch.flip(x, dims=[3])
-            gain = torch.from_numpy(rng.uniform(0.85, 1.15, (len(idx), 1, 1, 1))
-                                    .astype(np.float32))
-            x = torch.cat([x[:, :3] * gain, x[:, 3:]], dim=1)
+            mix = torch.from_numpy(colour_mixing(rng, len(idx)))
+            x = torch.cat([torch.einsum("bij,bjhw->bihw", mix, x[:, :3]).clamp(0.0, 3.0),
+                           x[:, 3:]], dim=1)
             f = f + 0.05 * torch.randn_like(f)
             opt.zero_grad()
             loss = loss_fn(net(x, f), y)
@@ -268,6 +313,8 @@ def main(argv: list[str] | None = None) -> dict:
                                              "weights.")
     ap.add_argument("--scenes", type=int, default=900, help="training scenes (default 900)")
     ap.add_argument("--val-scenes", type=int, default=100, help="held-out scenes (default 100)")
+    ap.add_argument("--lookalike-scenes", type=int, default=250,
+                    help="look-alike scenes, the last tenth held out (default 250)")
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--data", type=Path, default=DATA, help="cache of the rendered samples")
     ap.add_argument("--reuse", action="store_true", help="train on the cached data if present")
@@ -281,14 +328,18 @@ def main(argv: list[str] | None = None) -> dict:
     if args.reuse and args.data.exists():
         data = load_data(args.data)
     else:
-        data = generate(args.scenes + args.val_scenes, log=log)
+        data = generate(args.scenes + args.val_scenes, log=log,
+                        n_lookalike=args.lookalike_scenes)
         save_data(args.data, data)
-    val = data["scene"] >= SEED_BASE + args.scenes
+    scene = data["scene"]
+    val = ((scene >= SEED_BASE + args.scenes) & (scene < LOOKALIKE_BASE)) | (
+        scene >= LOOKALIKE_BASE + args.lookalike_scenes - args.lookalike_scenes // 10)
     split = {k: v[~val] for k, v in data.items()}, {k: v[val] for k, v in data.items()}
     t1 = time.perf_counter()
     clf = train(split[0], epochs=args.epochs, log=log)
     clf.save(args.weights)
     report = {"scenes": args.scenes, "val_scenes": args.val_scenes,
+              "lookalike_scenes": args.lookalike_scenes,
               "train_clusters": int((~val).sum()), "data_s": round(t1 - t0, 1),
               "train_s": round(time.perf_counter() - t1, 1), "weights": str(args.weights),
               "train": evaluate(clf, split[0]), "validation": evaluate(clf, split[1])}

@@ -34,6 +34,7 @@ import pybullet as p
 
 from core.objects import model_for
 from core.objects.appearance import (
+    FLAT_TRAINING_SPREAD,
     SCENE_SPREAD,
     TRAINING_SPREAD,
     Look,
@@ -201,8 +202,12 @@ class Appearance:
     sensor : Sensor
         Per-frame noise.
     plain_scenes : float
-        Probability that a scene keeps PyBullet's default light and the flat catalogue colours
-        (training data: clean renders are in the classifier's distribution too).
+        Probability that a scene is rendered as ``clean`` is: PyBullet's default light, no
+        sensor noise, flat looks (training data: clean renders are in the classifier's
+        distribution too).
+    plain_spread : Spread or None
+        The looks of a plain scene: None for the flat catalogue colours, else drawn from it
+        (training data: flat looks in any colour).
     tinted_light : float
         Probability that the light has a strong random colour (training data).
     """
@@ -215,6 +220,7 @@ class Appearance:
     jitter_rotation_deg: float = 1.0
     sensor: Sensor = field(default_factory=Sensor)
     plain_scenes: float = 0.0
+    plain_spread: Spread | None = None
     tinted_light: float = 0.0
 
     @classmethod
@@ -230,7 +236,8 @@ class Appearance:
     def training(cls) -> Appearance:
         """Wider than ``randomized``: the synthetic data of the perception classifier."""
         return cls("training", TRAINING_SPREAD, True, True, 0.004, 1.5,
-                   Sensor(0.0025, 0.02, 0.6, 4.0), plain_scenes=0.12, tinted_light=0.2)
+                   Sensor(0.0025, 0.02, 0.6, 4.0), plain_scenes=0.25,
+                   plain_spread=FLAT_TRAINING_SPREAD, tinted_light=0.2)
 
     def draw(self, seed) -> Rendering:
         """The rendering of one scene; ``seed`` is an int or a sequence of ints."""
@@ -254,7 +261,8 @@ class Rendering:
     frames : int
         Frames rendered so far (each draws its own noise).
     plain : bool
-        This scene keeps the default light and flat colours (:attr:`Appearance.plain_scenes`).
+        This scene is rendered as ``clean`` is: default light, no noise, flat looks
+        (:attr:`Appearance.plain_scenes`).
     """
 
     appearance: Appearance
@@ -276,17 +284,19 @@ class Rendering:
     def _rng(self, *keys) -> np.random.Generator:
         return np.random.default_rng([*self.seed, *(_name_key(str(k)) for k in keys)])
 
+    @property
+    def spread(self) -> Spread | None:
+        """Where this scene's looks are drawn from; None for the flat catalogue colours."""
+        return self.appearance.plain_spread if self.plain else self.appearance.spread
+
     def look(self, label: str) -> Look | None:
         """The look of one object (by its label, instance suffix included); None when clean."""
-        if self.appearance.spread is None or self.plain:
-            return None
-        return draw_look(model_for(label), self._rng("look", label), self.appearance.spread)
+        return self.look_of(model_for(label), label)
 
     def look_of(self, model, key: str) -> Look | None:
         """The look of any model with ``label``, ``rgba`` and ``texture`` (distractors)."""
-        if self.appearance.spread is None or self.plain:
-            return None
-        return draw_look(model, self._rng("look", key), self.appearance.spread)
+        spread = self.spread
+        return None if spread is None else draw_look(model, self._rng("look", key), spread)
 
     def table_texture(self) -> np.ndarray | None:
         return table_texture(self._rng("table")) if self.appearance.table else None
@@ -340,7 +350,7 @@ class Rendering:
         d = np.asarray(buf, dtype=np.float64).reshape(h, w)
         near, far = camera.near, camera.far
         depth = far * near / (far - (far - near) * d)
-        sensor = self.appearance.sensor
+        sensor = NO_NOISE if self.plain else self.appearance.sensor
         if not sensor.silent:
             rng = self._rng("frame", camera.name, self.frames)
             self.frames += 1

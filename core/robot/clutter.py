@@ -292,7 +292,8 @@ def _arm_pose(rng: np.random.Generator) -> np.ndarray:
 
 def make_clutter(seed: int, n: int = 8, distractors: int | None = None, lying: bool = False,
                  arm: bool = False, catalogue: list[str] | None = None,
-                 lying_fraction: float = 1.0, region=REGION) -> ClutterSpec:
+                 lying_fraction: float = 1.0, region=REGION,
+                 distractor_pool: list[str] | None = None) -> ClutterSpec:
     """A seeded cluttered scene.
 
     Parameters
@@ -311,6 +312,9 @@ def make_clutter(seed: int, n: int = 8, distractors: int | None = None, lying: b
         Catalogue labels to draw from (default all); each is used at most once.
     region : tuple
         ``(x_min, x_max, y_min, y_max)`` (m).
+    distractor_pool : list of str, optional
+        Names of :data:`DISTRACTORS` to draw from, with replacement (default all; a name given
+        twice is drawn twice as often).
 
     Returns
     -------
@@ -323,7 +327,8 @@ def make_clutter(seed: int, n: int = 8, distractors: int | None = None, lying: b
     pool = list(catalogue or OBJECTS)
     k_cat = min(n - k_dis, len(pool))
     labels = [str(x) for x in rng.choice(pool, size=k_cat, replace=False)]
-    names = [str(x) for x in rng.choice(list(DISTRACTORS), size=k_dis, replace=True)]
+    names = [str(x) for x in rng.choice(distractor_pool or list(DISTRACTORS), size=k_dis,
+                                         replace=True)]
     # big footprints first, so that the small ones fill the gaps
     items: list[tuple[str, bool]] = [(lb, True) for lb in labels] + [(nm, False) for nm in names]
     sizes = {}
