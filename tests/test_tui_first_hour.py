@@ -20,6 +20,9 @@ from skill_library.library import SkillLibrary
 
 SIZE = (120, 40)
 INSERT = "Insert the bearing ring into the measurement station"
+MOVES_IN_FIRST = 5
+"""Distinct positions of the bar the test must see within the first scripted demonstration
+(about 50 are posted over its ~6 s; a UI thread starved of the GIL saw one or two)."""
 
 
 def _app(tmp_path, scene="tabletop"):
@@ -97,15 +100,17 @@ def test_teaching_with_the_objects_absent_says_so_and_offers_the_scenes(tmp_path
     asyncio.run(run())
 
 
-@pytest.mark.xfail(strict=False, reason="on an idle machine the screen is redrawn only between "
-                   "scripted demonstrations, not within one (passes under load); open, see the "
-                   "issue notes")
 def test_scripted_demonstrations_show_progress_and_f8_cancels_them(tmp_path):
-    """In ring_station the scripted demonstrator starts: the bar moves within the first
-    demonstration (not 0% until it ends), the state line gives the time left; F8 stops it
-    between simulation steps and nothing is learned."""
+    """In ring_station the scripted demonstrator starts: the bar moves many times within the
+    first demonstration as seen at the test's own turns of the event loop (a UI thread starved
+    of the GIL by the worker got a turn only between demonstrations, see
+    :mod:`core.robot.vec`), the state line gives the time left; F8 stops it between simulation
+    steps and nothing is learned."""
     app = _app(tmp_path, scene="ring_station")
-    seen: list[float] = []
+    seen: list[float] = []  # the bar at each of the test's turns of the event loop
+
+    def inside_first() -> list[float]:
+        return sorted({round(v, 3) for v in seen if 0 < v < 1})
 
     async def run():
         async with app.run_test(size=SIZE) as pilot:
@@ -119,17 +124,21 @@ def test_scripted_demonstrations_show_progress_and_f8_cancels_them(tmp_path):
             while time.monotonic() - t0 < 120:
                 await pilot.pause(0.1)
                 seen.append(float(bar.progress))
+                if seen[-1] >= 1:  # the first demonstration is over
+                    break
                 if "s left" in str(screen.query_one("#state").render()) and len(
-                        {round(v, 3) for v in seen if 0 < v < 1}) >= 3:
+                        inside_first()) >= MOVES_IN_FIRST:
                     break
             state = str(screen.query_one("#state").render())
-            assert "scripted demonstration 1/4:" in state and "s left in all" in state
-            assert app.busy
+            busy = app.busy
             status = str(app.chat.query_one("#status").render())
-            assert "busy: teach · demonstration 1/4:" in status
             await pilot.press("f8")
             await wait_idle(pilot, app, 30)
             await pilot.pause(0.2)
+            assert len(inside_first()) >= MOVES_IN_FIRST, seen  # redrawn within demonstration 1
+            assert "scripted demonstration 1/4:" in state and "s left in all" in state
+            assert busy
+            assert "busy: teach · demonstration 1/4:" in status
             assert "cancelled" in str(screen.query_one("#state").render())
             assert app.assistant.library.names() == ["pick_and_place", "pick_and_pour"]
             assert any(e.kind == "info" and e.data.get("cancelled")
@@ -137,8 +146,6 @@ def test_scripted_demonstrations_show_progress_and_f8_cancels_them(tmp_path):
             assert not any(e.kind == "error" for e in app.assistant.events)
 
     asyncio.run(run())
-    inside_first = sorted({round(v, 3) for v in seen if 0 < v < 1})
-    assert len(inside_first) >= 3, seen  # it moved within demonstration 1
 
 
 def test_library_columns_fit_the_screen_and_wrap_only_the_long_text():

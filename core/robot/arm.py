@@ -13,6 +13,7 @@ import pybullet as p
 
 from core.objects import GRIPPER_MAX
 from core.robot.model import N_ARM, PANDA_URDF, Kinematics, PandaModel
+from core.robot.vec import norm
 
 __all__ = ["FINGER_FORCE", "GRIPPER_MAX", "HOME", "Arm"]
 
@@ -144,7 +145,8 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
         q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
                       (R[1, 0] - R[0, 1]) / s, 0.25 * s])
     else:
-        i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+        diag = [R[0, 0], R[1, 1], R[2, 2]]
+        i = diag.index(max(diag))  # np.argmax releases the GIL (see core.robot.vec)
         j, k = (i + 1) % 3, (i + 2) % 3
         s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
         q = np.zeros(4)
@@ -152,5 +154,5 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
         q[j] = (R[j, i] + R[i, j]) / s
         q[k] = (R[k, i] + R[i, k]) / s
         q[3] = (R[k, j] - R[j, k]) / s
-    q /= np.linalg.norm(q)
+    q /= norm(q)
     return q if q[3] >= 0 else -q

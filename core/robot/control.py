@@ -20,6 +20,7 @@ import numpy as np
 
 from core.robot.arm import HOME, rot_to_quat
 from core.robot.model import Kinematics
+from core.robot.vec import norm
 
 if TYPE_CHECKING:
     from core.robot.world import World
@@ -35,7 +36,7 @@ GRAVITY_DAMPING = 6.0
 
 def quat_to_rot(q: np.ndarray) -> np.ndarray:
     """Unit quaternion ``[x, y, z, w]`` (4,) -> rotation matrix (3, 3)."""
-    x, y, z, w = q / np.linalg.norm(q)
+    x, y, z, w = q / norm(q)
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -53,7 +54,7 @@ def rotvec(R: np.ndarray) -> np.ndarray:
     if c > -0.99:
         return (math.atan2(s, c) / s) * v
     q = rot_to_quat(R)  # near pi: the skew part loses the axis
-    n = np.linalg.norm(q[:3])
+    n = norm(q[:3])
     return 2.0 * math.atan2(n, q[3]) * q[:3] / n
 
 

@@ -29,6 +29,7 @@ from core.robot.execute import min_jerk
 from core.robot.recording import Recording
 from core.robot.scenes import make_scene
 from core.robot.teach import Hand, Recorder
+from core.robot.vec import norm
 from core.robot.world import DT, World
 
 __all__ = ["STYLES", "TASKS", "Habits", "demonstration_set", "grasp_pose", "scripted_demo",
@@ -287,10 +288,10 @@ class _Person:
         p0, R0 = self.pos.copy(), self.rot.copy()
         pos = np.asarray(pos, dtype=float)
         d = pos - p0
-        ang = float(np.linalg.norm(rotvec(R @ R0.T)))
-        duration = self.t(max(0.6, 1.875 * np.linalg.norm(d) / speed, 1.875 * ang / 1.2))
+        ang = norm(rotvec(R @ R0.T))
+        duration = self.t(max(0.6, 1.875 * norm(d) / speed, 1.875 * ang / 1.2))
         side = np.cross(d, [0.0, 0.0, 1.0])
-        ns = np.linalg.norm(side)
+        ns = norm(side)
         bow = side / ns * via * self.rng.uniform(-1, 1) if ns > 1e-6 and via else np.zeros(3)
         lift = np.array([0, 0, via * self.rng.uniform(0, 1)]) if via else np.zeros(3)
         rv = rotvec(R @ R0.T)
@@ -300,10 +301,10 @@ class _Person:
                     _exp(b * rv) @ R0)
 
         flat = np.array([d[0], d[1], 0.0])  # never deeper into what is below the goal
-        overshoot = (precise and np.linalg.norm(flat) > 0.005
+        overshoot = (precise and norm(flat) > 0.005
                      and self.rng.uniform() < self.habits.overshoot)
         if overshoot:  # past the goal along the motion, then back by eye
-            beyond = flat / np.linalg.norm(flat) * self.rng.uniform(0.005, 0.012)
+            beyond = flat / norm(flat) * self.rng.uniform(0.005, 0.012)
             self.path(lambda b: (f(b)[0] + b * beyond, f(b)[1]), duration)
         else:
             self.path(f, duration)
@@ -322,8 +323,8 @@ class _Person:
             self.world.step(20)
             kin = self.world.arm.kinematics()
             e = pos - kin.position
-            speed = np.linalg.norm(kin.velocity[:3])
-            if np.linalg.norm(e) < tol and speed < 0.005:
+            speed = norm(kin.velocity[:3])
+            if norm(e) < tol and speed < 0.005:
                 break
             if speed < 0.01:  # settled but off (a held object's weight): nudge the hand
                 bias += 0.1 * e
@@ -369,7 +370,7 @@ def _plain(x):
 
 
 def _exp(v: np.ndarray) -> np.ndarray:
-    a = float(np.linalg.norm(v))
+    a = norm(v)
     if a < 1e-12:
         return np.eye(3)
     k = v / a

@@ -26,6 +26,7 @@ from core.robot.control import (
 )
 from core.robot.execute import contact_forces, force_limit
 from core.robot.recording import Recording
+from core.robot.vec import dot, norm
 from core.robot.world import DT, World
 
 __all__ = ["Hand", "Recorder", "Teleop"]
@@ -130,7 +131,7 @@ class Hand:
         e = pose_error(target, self.target_rotation, kin)
         w = self.stiffness * e + self._damping @ (self.target_twist - kin.velocity)
         f, t = w[:3], w[3:]
-        nf, nt = np.linalg.norm(f), np.linalg.norm(t)
+        nf, nt = norm(f), norm(t)
         if nf > self.max_force:
             f = f * (self.max_force / nf)
         if nt > self.max_torque:
@@ -186,7 +187,7 @@ class Recorder:
 
     def _sample(self) -> None:
         pos, quat = self.world.arm.tcp_pose()
-        if self._quat and np.dot(quat, self._quat[-1]) < 0:
+        if self._quat and dot(quat, self._quat[-1]) < 0:
             quat = -quat
         self._t.append(self.world.time - self._t0)
         self._pos.append(pos)
