@@ -374,9 +374,10 @@ class ClaspApp(App):
             state += " · " + " · ".join(doing)
         scene = Path(a.scene_name).name if a.scene_name.endswith((".yaml", ".yml")) \
             else a.scene_name
+        n = len(lib)  # reads the library directory: once per refresh
         return (f"scene {scene} │ perception {a.perception_mode} │ reasoner "
                 f"{getattr(a.reasoner, 'name', '?')} │ library {short_path(lib.root)} "
-                f"({len(lib)} skill{'s' * (len(lib) != 1)}) │ {state}")
+                f"({n} skill{'s' * (n != 1)}) │ {state}")
 
 
 def make_app(config: AppConfig | None = None, **kwargs) -> ClaspApp:
