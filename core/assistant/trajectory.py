@@ -194,19 +194,18 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     """The trajectory of ``skill`` to run in ``world`` now, with its postures.
 
     With ``symmetric``, the equivalent frame sets of the bound symmetric objects
-    (:func:`core.assistant.frames.skill_frame_choices`, best guess first) are screened in turn
-    for the arm's reach along the predicted path (:func:`core.robot.plan.plan_joints` at
-    :data:`SCREEN_SAMPLES` samples), each as demonstrated and then with the hand turned half
-    a turn about its axis (:func:`hand_turned`: the parallel gripper holds an object the same
-    either way, but the wrist and elbow change): the first the arm reaches everywhere, with
-    no joint pinned at a limit and touching nothing, at the screen's samples and then at the
-    full plan's, runs
-    (else the one with the fewest unreachable or colliding samples, then the fewest pinned,
-    then the least joint travel). Colliding: a posture of the plan puts the arm or the hand
-    into an object (:class:`core.robot.clearance.PlanningScene`, built from the observation). A box
-    turned so that its demonstrated end would need the wrist past its limits is taken by its
-    other end or with the hand the other way up, a can on the far side is poured into from a
-    side the arm reaches, as a person would.
+    (:func:`core.assistant.frames.skill_frame_choices`, best guess first) are screened in turn,
+    each as demonstrated and then with the hand turned half a turn about its axis
+    (:func:`hand_turned`: the parallel gripper holds an object the same either way, but the
+    wrist and elbow change), for the arm's reach along the predicted path
+    (:func:`core.robot.plan.plan_joints` at :data:`SCREEN_SAMPLES` samples) and for postures
+    that put the arm or the hand into an object (:class:`core.robot.clearance.PlanningScene`,
+    built from the observation). The first that is reached everywhere, with no joint pinned at
+    a limit and touching nothing, at the screen's samples and then at the full plan's, runs;
+    else the one with the fewest unreachable or touching samples, then the fewest pinned, then
+    the least joint travel. A box turned so that its demonstrated end would need the wrist past
+    its limits is taken by its other end or with the hand the other way up, a can on the far
+    side is poured into from a side the arm reaches, as a person would.
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.clearance import PlanningScene
