@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core.assistant.trajectory import bridge_loose, leave_from
-from core.robot.arm import HOME
+from core.robot.arm import HOME, rot_to_quat
 from core.robot.plan import plan_joints
 from core.tpkmp import Trajectory
 from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix
@@ -164,7 +164,7 @@ def test_the_hand_turned_half_a_turn_holds_the_same_way_and_frees_a_pinned_wrist
     q[6] = m.upper[6] - 0.02
     p, R0 = m.fk(q)
     path = Trajectory(s, np.broadcast_to(p, (n, 3)).copy(),
-                      np.broadcast_to(rotation_quaternion(R0), (n, 4)).copy(),
+                      np.broadcast_to(rot_to_quat(R0), (n, 4)).copy(),
                       np.full(n, 0.08), np.zeros((n, 7, 7)), 5.0)
     plain = plan_joints(s * 5, path.position, quat_to_matrix(path.quaternion), q[:7], samples=8)
     other = hand_turned(path)
@@ -172,9 +172,3 @@ def test_the_hand_turned_half_a_turn_holds_the_same_way_and_frees_a_pinned_wrist
                         samples=8)
     assert not plain.feasible and freed.feasible
     assert q[6] - freed.q[-1, 6] > np.pi / 2  # joint 7 turned back, clear of its limit
-
-
-def rotation_quaternion(R: np.ndarray) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(R).as_quat()

@@ -3,7 +3,7 @@
 import numpy as np
 
 from core.perception.types import DetectedObject, Observation
-from core.robot.arm import HOME
+from core.robot.arm import HOME, rot_to_quat
 from core.robot.clearance import PlanningScene
 from core.robot.model import PandaModel
 from core.tpkmp.poses import quat_to_matrix
@@ -12,9 +12,7 @@ from core.tpkmp.poses import quat_to_matrix
 def _home_tcp():
     m = PandaModel()
     pos, R = m.fk(np.concatenate([HOME[:7], [0.04, 0.04]]))
-    from scipy.spatial.transform import Rotation
-
-    return pos, Rotation.from_matrix(R).as_quat()
+    return pos, rot_to_quat(R)
 
 
 def _scene(label, position):

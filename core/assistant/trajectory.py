@@ -209,7 +209,7 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.clearance import PlanningScene
-    from core.robot.plan import plan_joints
+    from core.robot.plan import SAMPLES, plan_joints
     from core.tpkmp.poses import quat_to_matrix
 
     choices = (skill_frame_choices(skill, observation, bindings) if symmetric
@@ -218,11 +218,11 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     q0 = np.asarray(world.arm.q[:7], float)
     T = max(100, int(skill.duration * samples_per_second))
 
-    def check(traj: Trajectory, samples: int | None = None) -> tuple:
+    def check(traj: Trajectory, samples: int = SAMPLES) -> tuple:
         """The plan at ``samples`` path samples and how many of them touch an object."""
         time = traj.phase * traj.duration
         plan = plan_joints(time, traj.position, quat_to_matrix(traj.quaternion), q0,
-                           **({} if samples is None else {"samples": samples}))
+                           samples=samples)
         i = np.searchsorted(time, plan.time - 1e-9)
         touching = int(scene.collisions(plan.q, traj.position[i], traj.quaternion[i],
                                         traj.gripper[i]).sum())

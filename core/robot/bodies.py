@@ -69,7 +69,7 @@ def _shapes(model: ObjectModel) -> list[dict]:
             z0, hz = t / 2, h - t - 2e-4
             parts.append({"type": p.GEOM_CYLINDER, "radius": r_out, "length": t,
                           "pos": (0, 0, -h / 2 + t / 2)})
-        n = MAX_PARTS - len(parts)
+        n = min(_SEGMENTS, MAX_PARTS - len(parts))
         half_len = r_out * np.tan(np.pi / n)
         for k in range(n):
             a = 2 * np.pi * k / n

@@ -26,7 +26,7 @@ import pybullet as p
 from core.objects import base_label
 from core.objects.catalogue import OBJECTS
 from core.perception.types import Observation
-from core.robot.arm import GRIPPER_MAX, HAND_LINK
+from core.robot.arm import GRIPPER_MAX, HAND_LINK, rot_to_quat
 from core.robot.model import N_ARM, PANDA_URDF
 from core.tpkmp.poses import quat_to_matrix
 
@@ -40,13 +40,6 @@ GRASP_REACH = 0.15
 """An object whose centre is within this distance (m) of the TCP where the gripper closes is
 the one grasped (the nearest)."""
 _FINGERS = (9, 10)
-
-
-def _matrix_to_quaternion(R: np.ndarray) -> list[float]:
-    """``[x, y, z, w]`` of a rotation matrix (3, 3)."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(R).as_quat().tolist()
 
 
 class PlanningScene:
@@ -152,7 +145,7 @@ class PlanningScene:
                 yield None, None
                 continue
             label, off, rot = held
-            pose = ((position[k] + R[k] @ off).tolist(), _matrix_to_quaternion(R[k] @ rot))
+            pose = ((position[k] + R[k] @ off).tolist(), rot_to_quat(R[k] @ rot).tolist())
             if not closed[k]:  # released here: it stays where it was put
                 poses[label] = pose
                 held = None

@@ -288,13 +288,13 @@ class _Person:
         p0, R0 = self.pos.copy(), self.rot.copy()
         pos = np.asarray(pos, dtype=float)
         d = pos - p0
-        ang = norm(rotvec(R @ R0.T))
+        rv = rotvec(R @ R0.T)
+        ang = norm(rv)
         duration = self.t(max(0.6, 1.875 * norm(d) / speed, 1.875 * ang / 1.2))
         side = np.cross(d, [0.0, 0.0, 1.0])
         ns = norm(side)
         bow = side / ns * via * self.rng.uniform(-1, 1) if ns > 1e-6 and via else np.zeros(3)
         lift = np.array([0, 0, via * self.rng.uniform(0, 1)]) if via else np.zeros(3)
-        rv = rotvec(R @ R0.T)
 
         def f(b: float):
             return (p0 + b * d + np.sin(np.pi * b) * (bow + lift),
