@@ -172,3 +172,30 @@ def test_the_hand_turned_half_a_turn_holds_the_same_way_and_frees_a_pinned_wrist
                         samples=8)
     assert not plain.feasible and freed.feasible
     assert q[6] - freed.q[-1, 6] > np.pi / 2  # joint 7 turned back, clear of its limit
+
+
+def test_a_wrist_that_must_flip_to_the_other_side_is_a_branch_switch():
+    """The hand spun 300 degrees about its axis at a fixed point: joint 7 runs out of range, and
+    the only postures on are on another branch (the wrist several radians away). The arm cannot
+    flip there while the hand holds its pose, however slowly, so the plan marks the switch and
+    costs it as an unreachable sample; 150 degrees, on one branch, have none."""
+    from scipy.spatial.transform import Rotation
+
+    from core.robot.model import PandaModel
+
+    m = PandaModel()
+    p, R = m.fk(np.concatenate([HOME[:7], [0.04, 0.04]]))
+    n = 40
+    for degrees, duration in ((300, 4.0), (300, 60.0), (150, 4.0)):
+        turn = np.linspace(0.0, np.radians(degrees), n)
+        rot = np.array([R @ Rotation.from_euler("z", a).as_matrix() for a in turn])
+        plan = plan_joints(np.linspace(0.0, duration, n), np.broadcast_to(p, (n, 3)).copy(), rot,
+                           HOME[:7], samples=20)
+        step = np.abs(np.diff(plan.q, axis=0)).max(axis=1)
+        if degrees == 300:
+            assert plan.jumps.sum() >= 1 and not plan.feasible
+            k = int(np.flatnonzero(plan.jumps)[0])
+            assert step[k - 1] > 2.0  # the wrist goes round the other way
+            assert plan.cost() >= 7 * 2 * np.pi * int(plan.stopping.sum())
+        else:
+            assert not plan.jumps.any() and step.max() < 0.5

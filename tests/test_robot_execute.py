@@ -95,3 +95,20 @@ def test_override_rate_follows_the_joint_load():
     assert ex.override_rate(1.0, 0.85) == pytest.approx(0.95)
     assert ex.override_rate(0.5, 0.85) == pytest.approx(0.502)
     assert ex.override_rate(0.599, 0.85) == pytest.approx(0.6)
+
+
+def test_the_palm_on_a_held_object_is_part_of_the_grasp():
+    # a box held between both fingers that leans on the palm: the grasp's own force
+    held = [(90.0, "panda_hand", "cracker_box"), (60.0, "panda_leftfinger", "cracker_box"),
+            (60.0, "panda_rightfinger", "cracker_box")]
+    assert ex.held_bodies(held) == {"cracker_box"}
+    assert ex.excessive_force(held) is None
+    # the same palm force on a box only one finger touches is a collision
+    pushed = [(90.0, "panda_hand", "cracker_box"), (60.0, "panda_leftfinger", "cracker_box")]
+    assert ex.held_bodies(pushed) == frozenset()
+    assert ex.excessive_force(pushed) == (90.0, "panda_hand", "cracker_box", ex.FORCE_LIMIT)
+    # holding something never lifts the limits against anything else, nor the table's
+    other = held + [(75.0, "panda_hand", "master_chef_can"), (75.0, "panda_leftfinger", "table")]
+    assert ex.excessive_force(other)[:3] == (75.0, "panda_hand", "master_chef_can")
+    assert ex.excessive_force(held + [(75.0, "panda_rightfinger", "table")])[2] == "table"
+    assert ex.excessive_force(held + [(210.0, "panda_hand", "cracker_box")])[3] == 200.0

@@ -425,7 +425,7 @@ class Assistant:
                       phase="start")
         plan = plan_execution(skill, obs, bindings, world, symmetric=self.symmetric_frames)
         self.progress("planning", "planned", phase="end", fraction=1.0,
-                      unreachable=int(plan.plan.unreachable.sum()), choices=plan.choices,
+                      unreachable=int(plan.plan.stopping.sum()), choices=plan.choices,
                       touching=plan.touching)
         traj = plan.trajectory
         step = max(1, len(traj.position) // 100)

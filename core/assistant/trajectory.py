@@ -201,8 +201,9 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     (:func:`core.robot.plan.plan_joints` at :data:`SCREEN_SAMPLES` samples) and for postures
     that put the arm or the hand into an object (:class:`core.robot.clearance.PlanningScene`,
     built from the observation). The first that is reached everywhere, with no joint pinned at
-    a limit and touching nothing, at the screen's samples and then at the full plan's, runs;
-    else the one with the fewest unreachable or touching samples, then the fewest pinned, then
+    a limit, no switch of inverse-kinematics branch (:attr:`core.robot.plan.JointPlan.jumps`)
+    and touching nothing, at the screen's samples and then at the full plan's, runs; else the
+    one with the fewest unreachable, switching or touching samples, then the fewest pinned, then
     the least joint travel. A box turned so that its demonstrated end would need the wrist past
     its limits is taken by its other end or with the hand the other way up, a can on the far
     side is poured into from a side the arm reaches, as a person would.

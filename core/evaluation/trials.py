@@ -177,6 +177,7 @@ def _execute(spec: dict) -> dict:
             f.quaternion[2], f.quaternion[3]))), 1) for role, f in plan.frames.items()}
         out["plan"] = {"choices": plan.choices, "touching_samples": plan.touching,
                        "unreachable_samples": int(plan.plan.unreachable.sum()),
+                       "branch_switches": int(plan.plan.jumps.sum()),
                        "samples": len(plan.plan.unreachable)}
         traj = plan.trajectory
         res = execute_trajectory(world, plan.time, traj.position, traj.quaternion,

@@ -23,8 +23,9 @@ from core.robot.control import CartesianImpedance, rotvec
 from core.robot.world import DT, World
 
 __all__ = ["FORCE_LIMIT", "MAX_RATE", "MAX_SPEED", "WORKSPACE", "ExecutionResult",
-           "contact_forces", "execute_trajectory", "force_limit", "min_jerk", "speed_limited",
-           "waypoint_trajectory", "workspace_violation"]
+           "contact_forces", "excessive_force", "execute_trajectory", "force_limit",
+           "held_bodies", "min_jerk", "speed_limited", "waypoint_trajectory",
+           "workspace_violation"]
 
 WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0.86}
 """TCP workspace limits: a box in the world frame (m), a reach from the shoulder (0, 0, 0.333)."""
@@ -120,11 +121,43 @@ def contact_forces(world: World) -> list[tuple[float, str, str]]:
     return sorted(out, reverse=True)
 
 
-def force_limit(link: str, other: str) -> float:
-    """Contact force limit (N) of a robot link against another body: fingers squeezing an object
-    may use :data:`FINGER_FORCE_LIMIT`; everything else, fingers on the table included,
-    :data:`FORCE_LIMIT`."""
-    return FINGER_FORCE_LIMIT if "finger" in link and other != "table" else FORCE_LIMIT
+HAND_LINKS = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
+"""The links that hold an object: the palm and the two fingers."""
+
+
+def held_bodies(forces: list[tuple[float, str, str]]) -> frozenset[str]:
+    """Bodies both fingers touch at once in ``forces`` (:func:`contact_forces`): what the hand
+    holds."""
+    left = {other for _, link, other in forces if link == "panda_leftfinger"}
+    right = {other for _, link, other in forces if link == "panda_rightfinger"}
+    return frozenset((left & right) - {"table"})
+
+
+def force_limit(link: str, other: str, held: frozenset[str] = frozenset()) -> float:
+    """Contact force limit (N) of a robot link against another body.
+
+    Fingers on an object, and the palm on the object the fingers hold (``held``, from
+    :func:`held_bodies`), may use :data:`FINGER_FORCE_LIMIT`: those are the grasp's own forces (a
+    box tipped in the hand leans on the palm), which a joint-torque collision monitor does not
+    see as an external contact. Everything else, the hand on the table included, has
+    :data:`FORCE_LIMIT`.
+    """
+    if other == "table":
+        return FORCE_LIMIT
+    if "finger" in link or (link in HAND_LINKS and other in held):
+        return FINGER_FORCE_LIMIT
+    return FORCE_LIMIT
+
+
+def excessive_force(forces: list[tuple[float, str, str]]) -> tuple[float, str, str, float] | None:
+    """The first contact in ``forces`` above its :func:`force_limit`: ``(force, link, other,
+    limit)``, or None."""
+    held = held_bodies(forces)
+    for f, link, other in forces:
+        limit = force_limit(link, other, held)
+        if f > limit:
+            return f, link, other, limit
+    return None
 
 
 def _continuous(quaternion: np.ndarray) -> np.ndarray:
@@ -355,10 +388,10 @@ def override_rate(rate: float, load: float) -> float:
 def _check_safety(world: World, tracking_error: float,
                   forces: list[tuple[float, str, str]]) -> str | None:
     arm = world.arm
-    for f, link, other in forces:
-        limit = force_limit(link, other)
-        if f > limit:
-            return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"
+    excess = excessive_force(forces)
+    if excess:
+        f, link, other, limit = excess
+        return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"
     dq = np.abs(arm.dq[:7])
     over = np.flatnonzero(dq > arm.velocity_limit)
     if over.size:

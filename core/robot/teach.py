@@ -24,7 +24,7 @@ from core.robot.control import (
     pose_error,
     quat_to_rot,
 )
-from core.robot.execute import contact_forces, force_limit
+from core.robot.execute import contact_forces, excessive_force
 from core.robot.recording import Recording
 from core.robot.vec import dot, norm
 from core.robot.world import DT, World
@@ -194,11 +194,11 @@ class Recorder:
         self._quat.append(quat)
         self._grip.append(self.world.arm.gripper_command)
         if self._safety is None:  # the first contact past the executor's safety limits
-            for f, link, other in contact_forces(self.world):
-                if f > force_limit(link, other):
-                    self._safety = (f"{f:.0f} N between {link} and {other} at "
-                                    f"t = {self.world.time - self._t0:.1f} s")
-                    break
+            excess = excessive_force(contact_forces(self.world))
+            if excess:
+                f, link, other, _ = excess
+                self._safety = (f"{f:.0f} N between {link} and {other} at "
+                                f"t = {self.world.time - self._t0:.1f} s")
 
     def discard(self) -> None:
         """Drop the samples taken so far and stop."""
