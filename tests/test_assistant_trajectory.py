@@ -199,3 +199,21 @@ def test_a_wrist_that_must_flip_to_the_other_side_is_a_branch_switch():
             assert plan.cost() >= 7 * 2 * np.pi * int(plan.stopping.sum())
         else:
             assert not plan.jumps.any() and step.max() < 0.5
+
+
+def test_an_opening_over_the_objects_goes_up_across_and_down():
+    """leave_from with ``over``: from the start to the first governed sample through the given
+    height, smoothly, and the governed part unchanged."""
+    from core.assistant.trajectory import leave_from
+
+    traj = _traj(lambda s: 0.05 if s < 0.4 else 0.004)
+    start = np.array([0.40, 0.0, 0.43])
+    out = leave_from(traj, start, DOWN, over=0.30)
+    straight = leave_from(traj, start, DOWN)
+    k = int(np.flatnonzero(traj.phase >= 0.4)[0])
+    np.testing.assert_allclose(out.position[0], start)
+    np.testing.assert_allclose(out.position[k:], straight.position[k:])
+    middle = out.position[int(0.3 * k) + 1:int(0.7 * k)]
+    np.testing.assert_allclose(middle[:, 2], 0.30, atol=1e-9)  # across at the height
+    step = np.linalg.norm(np.diff(out.position[:k + 1], axis=0), axis=1)
+    assert step.max() < 3 * np.linalg.norm(out.position[k] - start) / k + 0.02  # no jumps

@@ -55,3 +55,25 @@ def test_a_carried_object_follows_the_hand_and_is_checked_against_the_links():
         back, _ = p.getBasePositionAndOrientation(scene.objects["potted_meat_can"],
                                                   physicsClientId=scene.client)
         np.testing.assert_allclose(back, seen, atol=1e-9)
+
+
+def test_the_hand_may_touch_what_it_grasps_only_on_the_way_into_the_hold():
+    """Touching the object the path grasps is the grasp only in the unbroken run that leads into
+    the hold (and out of it); a touch with a clear sample before the grasp is a collision (a
+    finger clipping the box's corner on the way to it)."""
+    from core.robot.clearance import _attached
+
+    held = np.array([0, 0, 0, 0, 1, 1, 1, 0, 0, 0], bool)
+    near = np.array([0, 1, 0, 1, 1, 1, 1, 1, 0, 1], bool)
+    np.testing.assert_array_equal(_attached(near, held), [0, 0, 0, 1, 1, 1, 1, 1, 0, 0])
+    pos, quat = _home_tcp()
+    q = np.tile(HOME[:7], (4, 1))
+    path, quats = np.tile(pos, (4, 1)), np.tile(quat, (4, 1))
+    apple = pos + [0.0, 0.0, -0.01]  # between the fingertips at home
+    with PlanningScene(_scene("apple", apple)) as scene:
+        q1 = q.copy()
+        q1[1, 0] += 0.8  # at sample 1 the arm swings aside: the hand clear of the apple
+        hit = scene.collisions(q1, path, quats, np.array([0.08, 0.08, 0.08, 0.0]))
+        touch_then_close = scene.collisions(q, path, quats, np.array([0.08, 0.08, 0.08, 0.0]))
+    assert hit.tolist() == [True, False, False, False]  # the first touch led nowhere
+    assert not touch_then_close.any()  # touching all the way into the grasp

@@ -18,6 +18,7 @@ the prediction along a minimum-jerk path in the same phase window.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import product
 
 import numpy as np
 
@@ -35,14 +36,17 @@ the motion: before it, the arm leaves from its own pose (:func:`leave_from`)."""
 
 
 def leave_from(traj: Trajectory, position, quaternion,
-               level: float = START_CERTAIN) -> Trajectory:
+               level: float = START_CERTAIN, over: float | None = None) -> Trajectory:
     """``traj`` with its loose opening replaced by a move from the pose ``(position,
     quaternion)``.
 
     The opening runs up to the first sample whose position std (largest axis, from the fused
     covariance) is at most ``level``; over it, position and orientation go from the given pose
-    to that sample's along a minimum-jerk profile in phase, the gripper as predicted. A
-    trajectory certain from its first sample is returned unchanged but for its first pose.
+    to that sample's along a minimum-jerk profile in phase, the gripper as predicted. With
+    ``over`` (a height, m) the position goes up and over instead of straight: to that height
+    over the first 30 % of the opening (or down to it from higher), across at it, and down to
+    the sample over the last 30 % (:func:`_over_path`). A trajectory certain from its first
+    sample is returned unchanged but for its first pose.
 
     Parameters
     ----------
@@ -52,6 +56,8 @@ def leave_from(traj: Trajectory, position, quaternion,
         ``[x, y, z, w]``.
     level : float
         Std (m) at which the demonstrations take over.
+    over : float, optional
+        Height (m) at which the opening crosses, above the objects.
     """
     sd = np.sqrt(np.diagonal(traj.covariance, axis1=1, axis2=2)[:, :3].max(axis=1))
     certain = np.flatnonzero(sd <= level)
@@ -65,7 +71,10 @@ def leave_from(traj: Trajectory, position, quaternion,
         return Trajectory(traj.phase, pos, quat, traj.gripper, traj.covariance, traj.duration)
     s = (traj.phase[: k + 1] - traj.phase[0]) / max(traj.phase[k] - traj.phase[0], 1e-12)
     b = 10 * s**3 - 15 * s**4 + 6 * s**5
-    pos[: k + 1] = p0 + b[:, None] * (pos[k] - p0)
+    if over is None:
+        pos[: k + 1] = p0 + b[:, None] * (pos[k] - p0)
+    else:
+        pos[: k + 1] = _over_path(p0, pos[k].copy(), s, over)
     qk = quat[k]
     if q0 @ qk < 0:
         q0 = -q0
@@ -77,6 +86,37 @@ def leave_from(traj: Trajectory, position, quaternion,
             quat[i:] *= -1.0
             break
     return Trajectory(traj.phase, pos, quat, traj.gripper, traj.covariance, traj.duration)
+
+
+def _mj(u: np.ndarray) -> np.ndarray:
+    u = np.clip(u, 0.0, 1.0)
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
+
+
+def _over_path(p0: np.ndarray, p1: np.ndarray, s: np.ndarray, height: float) -> np.ndarray:
+    """Positions (n, 3) at phases ``s`` in [0, 1] from ``p0`` to ``p1`` up and over: the height
+    goes to ``height`` over ``s`` in [0, 0.3], stays there and comes down to ``p1``'s over
+    [0.7, 1]; the horizontal move, minimum jerk over [0.1, 0.7], is done before the descent
+    ends. Every piece is minimum jerk, so the path is smooth."""
+    out = np.empty((len(s), 3))
+    out[:, :2] = p0[:2] + _mj((s - 0.1) / 0.6)[:, None] * (p1[:2] - p0[:2])
+    up = p0[2] + (height - p0[2]) * _mj(s / 0.3)
+    down = height + (p1[2] - height) * _mj((s - 0.7) / 0.3)
+    out[:, 2] = np.where(s < 0.7, up, down)
+    return out
+
+
+OVER_CLEARANCE = 0.08
+"""Height (m) above the tallest perceived object at which an opening that would pass through
+one crosses instead (the TCP is at the fingertips; the fingers and a horizontal hand hang no more
+than 4 cm below it)."""
+
+
+def over_height(observation: Observation) -> float:
+    """The crossing height (m) of an up-and-over opening: :data:`OVER_CLEARANCE` above the
+    highest point of any perceived object (its box's largest half extent above its centre)."""
+    tops = [float(o.position[2]) + float(np.max(o.size)) / 2 for o in observation.objects]
+    return max(tops, default=0.0) + OVER_CLEARANCE
 
 
 def bridge_loose(traj: Trajectory, level: float = START_CERTAIN) -> Trajectory:
@@ -183,6 +223,21 @@ class Execution:
         return self.plan.time, self.plan.q
 
 
+CHECK_STEP = 0.01
+"""TCP travel (m) between two postures of the full plan: the fingers open round a box with about
+a centimetre to spare, so a coarser plan can pass a finger through the box's corner between two
+checked postures (the pose suite's dev run, 48 samples along 1.5 m: one every 3 cm)."""
+
+
+def full_samples(traj: Trajectory) -> int:
+    """Samples of the full plan of ``traj``: one per :data:`CHECK_STEP` of TCP travel, at least
+    :data:`core.robot.plan.SAMPLES`."""
+    from core.robot.plan import SAMPLES
+
+    travel = float(np.linalg.norm(np.diff(traj.position, axis=0), axis=1).sum())
+    return max(SAMPLES, int(np.ceil(travel / CHECK_STEP)))
+
+
 SCREEN_SAMPLES = 16
 """Path samples with which each equivalent frame set is screened for the arm's reach."""
 MAX_CHOICES = 24
@@ -202,9 +257,13 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     that put the arm or the hand into an object (:class:`core.robot.clearance.PlanningScene`,
     built from the observation). The first that is reached everywhere, with no joint pinned at
     a limit, no switch of inverse-kinematics branch (:attr:`core.robot.plan.JointPlan.jumps`)
-    and touching nothing, at the screen's samples and then at the full plan's, runs; else the
+    and touching nothing, at the screen's samples and then at the full plan's (one per
+    :data:`CHECK_STEP` of travel), runs; else the
     one with the fewest unreachable, switching or touching samples, then the fewest pinned, then
-    the least joint travel. A box turned so that its demonstrated end would need the wrist past
+    the least joint travel. Only when no choice clears the objects on the straight move from
+    the start is each tried again with the move going up and over them (:func:`leave_from` with
+    :func:`over_height`: the straight line from the home pose to a grasp beside a tall box can
+    cut the box's corner). A box turned so that its demonstrated end would need the wrist past
     its limits is taken by its other end or with the hand the other way up, a can on the far
     side is poured into from a side the arm reaches, as a person would.
     """
@@ -230,22 +289,26 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         return plan, touching
 
     best = None
+    over = over_height(observation)
+    predicted: dict[int, Trajectory] = {}
     with PlanningScene(observation) as scene:
-        for frames in choices[:MAX_CHOICES]:
-            predicted = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
-            for turned in (False, True):
-                traj = leave_from(hand_turned(predicted) if turned else predicted, *start)
-                quick, touching = check(traj, SCREEN_SAMPLES)
-                full = None
-                if quick.feasible and not touching:  # confirmed on the full plan's samples
-                    full = check(traj)
-                    if full[0].feasible and not full[1]:
-                        return Execution(traj, frames, *full, len(choices))
-                cost = quick.cost() + touching * COLLISION_COST
-                if best is None or cost < best[0] - 1e-9:
-                    best = (cost, traj, frames, full)
+        for lift, (c, frames), turned in product((None, over), enumerate(choices[:MAX_CHOICES]),
+                                                 (False, True)):  # straight, else up and over
+            if c not in predicted:
+                predicted[c] = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
+            traj = leave_from(hand_turned(predicted[c]) if turned else predicted[c], *start,
+                              over=lift)
+            quick, touching = check(traj, SCREEN_SAMPLES)
+            full = None
+            if quick.feasible and not touching:  # confirmed on the full plan's samples
+                full = check(traj, full_samples(traj))
+                if full[0].feasible and not full[1]:
+                    return Execution(traj, frames, *full, len(choices))
+            cost = quick.cost() + touching * COLLISION_COST
+            if best is None or cost < best[0] - 1e-9:
+                best = (cost, traj, frames, full)
         _, traj, frames, full = best
-        plan, touching = full or check(traj)
+        plan, touching = full or check(traj, full_samples(traj))
     return Execution(traj, frames, plan, touching, len(choices))
 
 

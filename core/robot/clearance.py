@@ -10,8 +10,12 @@ a private PyBullet client and checks each planned posture:
 
 - the arm's links up to the wrist (0-7) against every object, the carried one included, with
   :data:`LINK_MARGIN` clearance;
-- the hand and fingers against every object but the ones the path grasps (the demonstrations
-  bring the fingers around those), with :data:`HAND_MARGIN`.
+- the hand and fingers against every object with :data:`HAND_MARGIN`, except an object the
+  path grasps while it is held and in the unbroken run of touching samples that leads into the
+  hold and out of it (the demonstrations bring the fingers around it there); a finger clipping
+  the box on the way to it, with clear samples before the grasp, is a collision (the pose
+  suite's dev run: a finger caught the box's corner 10 s before the grasp, 60 N, and the hand
+  fell 10 cm behind).
 
 A carried object follows the TCP rigidly from the sample where the gripper closes on it (the
 object nearest the TCP there) until it opens. The table is not checked (the hand works close to
@@ -113,8 +117,10 @@ class PlanningScene:
         """
         R = quat_to_matrix(np.asarray(quaternion, float))
         closed = np.asarray(gripper, float) < 0.04
-        grasped = {lb for lb, _ in self._carried(position, R, closed) if lb}
+        carried = [label for label, _ in self._carried(position, R, closed)]
+        grasped = {lb for lb in carried if lb}
         hit = np.zeros(len(q), dtype=bool)
+        near = {lb: np.zeros(len(q), dtype=bool) for lb in grasped}
         c = self.client
         for k, (label, pose) in enumerate(self._carried(position, R, closed)):
             if label is not None:
@@ -124,7 +130,11 @@ class PlanningScene:
             width = float(np.clip(gripper[k], 0.0, GRIPPER_MAX)) / 2
             for j in _FINGERS:
                 p.resetJointState(self.arm, j, width, physicsClientId=c)
-            hit[k] = self._touching(grasped)
+            hit[k], touched = self._touching(grasped)
+            for lb in touched:
+                near[lb][k] = True
+        for lb, mask in near.items():  # the hand on what it grasps: only next to the hold
+            hit |= mask & ~_attached(mask, np.array([x == lb for x in carried]))
         for lb, (pos, quat) in self.seen.items():  # back where perception saw them
             p.resetBasePositionAndOrientation(self.objects[lb], pos, quat, physicsClientId=c)
         return hit
@@ -151,12 +161,29 @@ class PlanningScene:
                 held = None
             yield label, pose
 
-    def _touching(self, grasped: set[str]) -> bool:
+    def _touching(self, grasped: set[str]) -> tuple[bool, set[str]]:
+        """Whether the posture touches what it never may, and which grasped objects the hand
+        comes within :data:`HAND_MARGIN` of."""
         c = self.client
+        touched: set[str] = set()
         for lb, body in self.objects.items():
             for pt in p.getClosestPoints(self.arm, body, LINK_MARGIN, physicsClientId=c):
                 if pt[3] < HAND_LINK - 1:  # the base and panda_link1-7
-                    return True
-                if lb not in grasped and pt[8] < HAND_MARGIN:
-                    return True
-        return False
+                    return True, touched
+                if pt[8] < HAND_MARGIN:
+                    if lb not in grasped:
+                        return True, touched
+                    touched.add(lb)
+        return False, touched
+
+
+def _attached(near: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """Samples (K,) of ``near`` that belong to a hold: the held samples and the unbroken runs of
+    ``near`` just before and after each (the fingers closing round the object, and letting go of
+    it). A touch separated from every hold by a clear sample is a collision."""
+    out = held.copy()
+    for k in range(1, len(near)):
+        out[k] |= near[k] and out[k - 1]
+    for k in range(len(near) - 2, -1, -1):
+        out[k] |= near[k] and out[k + 1]
+    return out
