@@ -258,14 +258,14 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     built from the observation). The first that is reached everywhere, with no joint pinned at
     a limit, no switch of inverse-kinematics branch (:attr:`core.robot.plan.JointPlan.jumps`)
     and touching nothing, at the screen's samples and then at the full plan's (one per
-    :data:`CHECK_STEP` of travel), runs; else the
-    one with the fewest unreachable, switching or touching samples, then the fewest pinned, then
-    the least joint travel. Only when no choice clears the objects on the straight move from
-    the start is each tried again with the move going up and over them (:func:`leave_from` with
-    :func:`over_height`: the straight line from the home pose to a grasp beside a tall box can
-    cut the box's corner). A box turned so that its demonstrated end would need the wrist past
-    its limits is taken by its other end or with the hand the other way up, a can on the far
-    side is poured into from a side the arm reaches, as a person would.
+    :data:`CHECK_STEP` of travel), runs; else the one with the fewest unreachable, switching or
+    touching samples, then the fewest pinned, then the least joint travel. Only when no choice
+    clears the objects on the straight move from the start is each tried again with the move
+    going up and over them (:func:`leave_from` with :func:`over_height`: the straight line from
+    the home pose to a grasp beside a tall box can cut the box's corner). A box turned so that
+    its demonstrated end would need the wrist past its limits is taken by its other end or with
+    the hand the other way up, a can on the far side is poured into from a side the arm
+    reaches, as a person would.
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.clearance import PlanningScene
