@@ -88,20 +88,18 @@ def leave_from(traj: Trajectory, position, quaternion,
     return Trajectory(traj.phase, pos, quat, traj.gripper, traj.covariance, traj.duration)
 
 
-def _mj(u: np.ndarray) -> np.ndarray:
-    u = np.clip(u, 0.0, 1.0)
-    return 10 * u**3 - 15 * u**4 + 6 * u**5
-
-
 def _over_path(p0: np.ndarray, p1: np.ndarray, s: np.ndarray, height: float) -> np.ndarray:
     """Positions (n, 3) at phases ``s`` in [0, 1] from ``p0`` to ``p1`` up and over: the height
     goes to ``height`` over ``s`` in [0, 0.3], stays there and comes down to ``p1``'s over
     [0.7, 1]; the horizontal move, minimum jerk over [0.1, 0.7], is done before the descent
-    ends. Every piece is minimum jerk, so the path is smooth."""
+    ends. Every piece is minimum jerk (:func:`core.robot.execute.min_jerk`), so the path is
+    smooth."""
+    from core.robot.execute import min_jerk
+
     out = np.empty((len(s), 3))
-    out[:, :2] = p0[:2] + _mj((s - 0.1) / 0.6)[:, None] * (p1[:2] - p0[:2])
-    up = p0[2] + (height - p0[2]) * _mj(s / 0.3)
-    down = height + (p1[2] - height) * _mj((s - 0.7) / 0.3)
+    out[:, :2] = p0[:2] + min_jerk((s - 0.1) / 0.6)[0][:, None] * (p1[:2] - p0[:2])
+    up = p0[2] + (height - p0[2]) * min_jerk(s / 0.3)[0]
+    down = height + (p1[2] - height) * min_jerk((s - 0.7) / 0.3)[0]
     out[:, 2] = np.where(s < 0.7, up, down)
     return out
 

@@ -117,12 +117,12 @@ class PlanningScene:
         """
         R = quat_to_matrix(np.asarray(quaternion, float))
         closed = np.asarray(gripper, float) < 0.04
-        carried = [label for label, _ in self._carried(position, R, closed)]
-        grasped = {lb for lb in carried if lb}
+        carried = list(self._carried(position, R, closed))
+        grasped = {lb for lb, _ in carried if lb}
         hit = np.zeros(len(q), dtype=bool)
         near = {lb: np.zeros(len(q), dtype=bool) for lb in grasped}
         c = self.client
-        for k, (label, pose) in enumerate(self._carried(position, R, closed)):
+        for k, (label, pose) in enumerate(carried):
             if label is not None:
                 p.resetBasePositionAndOrientation(self.objects[label], *pose, physicsClientId=c)
             for j in range(N_ARM):
@@ -134,7 +134,7 @@ class PlanningScene:
             for lb in touched:
                 near[lb][k] = True
         for lb, mask in near.items():  # the hand on what it grasps: only next to the hold
-            hit |= mask & ~_attached(mask, np.array([x == lb for x in carried]))
+            hit |= mask & ~_attached(mask, np.array([x == lb for x, _ in carried]))
         for lb, (pos, quat) in self.seen.items():  # back where perception saw them
             p.resetBasePositionAndOrientation(self.objects[lb], pos, quat, physicsClientId=c)
         return hit
