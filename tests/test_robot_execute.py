@@ -5,7 +5,10 @@ import numpy as np
 import pytest
 
 from core.robot import execute as ex
+from core.robot.arm import rot_to_quat
+from core.robot.demonstrator import grasp_pose
 from core.robot.execute import execute_trajectory, waypoint_trajectory
+from core.robot.scenes import make_scene
 from core.robot.world import World
 from core.tpkmp.poses import quat_multiply
 
@@ -34,6 +37,27 @@ def test_pressing_into_the_table_stops_with_a_reason(monkeypatch):
         world.step(500)
         assert ex.contact_forces(world)[0][0] < ex.FORCE_LIMIT
         assert world.arm.tcp_pose()[0][2] > 0.0
+
+
+def test_a_held_object_pressed_on_the_table_is_the_robot_touching_it(monkeypatch):
+    monkeypatch.setitem(ex.WORKSPACE, "z", (-0.3, 0.8))
+    with World() as world:
+        world.load_scene(make_scene("pick", pick="potted_meat_can"))
+        pos, quat = world.object_pose("potted_meat_can")
+        g, R = grasp_pose("potted_meat_can", pos, quat)
+        q = rot_to_quat(R)
+        start_p, start_q = world.arm.tcp_pose()
+        down = g - [0.0, 0.0, 0.25]  # the can's bottom 25 cm into the table
+        traj = waypoint_trajectory(start_p, start_q, [
+            (g + [0, 0, 0.10], q, 0.08, 2.0), (g, q, 0.08, 1.5), (g, q, 0.0, 0.8),
+            (g + [0, 0, 0.05], q, 0.0, 1.0), (down, q, 0.0, 3.0)])
+        res = execute_trajectory(world, *traj)
+        assert not res.ok
+        assert "between held potted_meat_can and table exceeds 70 N" in res.reason
+        # stopped while still holding it, the can's weight on the table well under the limit
+        forces = ex.contact_forces(world)
+        assert ex.held_bodies(forces) == {"potted_meat_can"}
+        assert ex.excessive_force(forces) is None
 
 
 def test_cancel_and_progress():
@@ -111,4 +135,11 @@ def test_the_palm_on_a_held_object_is_part_of_the_grasp():
     other = held + [(75.0, "panda_hand", "master_chef_can"), (75.0, "panda_leftfinger", "table")]
     assert ex.excessive_force(other)[:3] == (75.0, "panda_hand", "master_chef_can")
     assert ex.excessive_force(held + [(75.0, "panda_rightfinger", "table")])[2] == "table"
-    assert ex.excessive_force(held + [(210.0, "panda_hand", "cracker_box")])[3] == 200.0
+    # the grasp's internal forces have no limit (a wedged box spikes); the held box's own
+    # contacts with the world are the robot's and have the links' limit
+    assert ex.excessive_force(held + [(450.0, "panda_hand", "cracker_box")]) is None
+    on_can = held + [(75.0, "held cracker_box", "master_chef_can")]
+    assert ex.excessive_force(on_can) == (75.0, "held cracker_box", "master_chef_can",
+                                          ex.FORCE_LIMIT)
+    # a finger on an object it does not hold keeps the fingers' limit
+    assert ex.excessive_force(held + [(210.0, "panda_leftfinger", "apple")])[3] == 200.0

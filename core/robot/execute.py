@@ -107,18 +107,30 @@ def workspace_violation(position: np.ndarray) -> str | None:
 
 
 def contact_forces(world: World) -> list[tuple[float, str, str]]:
-    """Summed normal force per (robot link, other body) pair: ``[(force, link, other), ...]``."""
+    """Summed normal force per (robot link, other body) pair: ``[(force, link, other), ...]``.
+
+    An object the hand holds (both fingers on it, :func:`held_bodies`) is part of the robot while
+    held: its own contacts with the table and the other objects are listed too, as the link
+    ``"held <label>"`` (the box in the hand pressed on the can's rim is the robot touching the can).
+    Largest first.
+    """
     arm = world.arm
-    sums: dict[tuple[int, int], float] = {}
-    for c in p.getContactPoints(bodyA=arm.body, physicsClientId=world.client):
-        key = (c[3], c[2])
-        sums[key] = sums.get(key, 0.0) + c[9]
     names = {v: k for k, v in world.bodies.items()}
+    names.update({v: k for k, v in world.distractors.items()})
     names[world.table] = "table"
-    out = []
-    for (link, other), f in sums.items():
-        out.append((f, arm.link_names[link], names.get(other, f"body {other}")))
-    return sorted(out, reverse=True)
+    sums: dict[tuple[str, str], float] = {}
+    for c in p.getContactPoints(bodyA=arm.body, physicsClientId=world.client):
+        key = (arm.link_names[c[3]], names.get(c[2], f"body {c[2]}"))
+        sums[key] = sums.get(key, 0.0) + c[9]
+    robot = [(f, link, other) for (link, other), f in sums.items()]
+    for label in held_bodies(robot):
+        if label not in world.bodies:
+            continue
+        for c in p.getContactPoints(bodyA=world.bodies[label], physicsClientId=world.client):
+            if c[2] in names:  # the table, objects and distractors; not the arm, not particles
+                key = (f"held {label}", names[c[2]])
+                sums[key] = sums.get(key, 0.0) + c[9]
+    return sorted(((f, link, other) for (link, other), f in sums.items()), reverse=True)
 
 
 HAND_LINKS = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
@@ -134,17 +146,22 @@ def held_bodies(forces: list[tuple[float, str, str]]) -> frozenset[str]:
 
 
 def force_limit(link: str, other: str, held: frozenset[str] = frozenset()) -> float:
-    """Contact force limit (N) of a robot link against another body.
+    """Contact force limit (N) of a robot link (or a held object) against another body.
 
-    Fingers on an object, and the palm on the object the fingers hold (``held``, from
-    :func:`held_bodies`), may use :data:`FINGER_FORCE_LIMIT`: those are the grasp's own forces (a
-    box tipped in the hand leans on the palm), which a joint-torque collision monitor does not
-    see as an external contact. Everything else, the hand on the table included, has
+    The model is a joint-torque collision monitor's: it sees the external wrench on the robot and
+    what it carries, not the grasp's internal forces. So the palm and fingers on the object the
+    fingers hold (``held``, from :func:`held_bodies`) have no limit (a box tipped in the hand
+    wedges against the palm: the simulated contact spikes to 100-220 N while the box pours
+    without touching anything); the held object's own contacts with the world (``"held ..."``
+    links) have :data:`FORCE_LIMIT`, like any link. A finger on an object it does not hold has
+    :data:`FINGER_FORCE_LIMIT`; everything else, the hand on the table included,
     :data:`FORCE_LIMIT`.
     """
     if other == "table":
         return FORCE_LIMIT
-    if "finger" in link or (link in HAND_LINKS and other in held):
+    if link in HAND_LINKS and other in held:
+        return math.inf
+    if "finger" in link:
         return FINGER_FORCE_LIMIT
     return FORCE_LIMIT
 
