@@ -39,6 +39,24 @@ def test_pressing_into_the_table_stops_with_a_reason(monkeypatch):
         assert world.arm.tcp_pose()[0][2] > 0.0
 
 
+def test_the_monitor_drops_solver_impulses_but_not_a_pressing_contact():
+    held = [(30.0, "panda_leftfinger", "cracker_box"), (30.0, "panda_rightfinger", "cracker_box")]
+    spike = held + [(88.0, "held cracker_box", "table")]
+    mon = ex.ForceMonitor()
+    assert ex.excessive_force(spike) is not None  # unfiltered, the 88 N impulse would stop it
+    # an impulse in one sample of three is dropped, wherever it falls
+    assert [mon.excess(x) for x in (spike, held, held, spike, held, held)] == [None] * 6
+    # a contact in two samples of three counts at its middle value
+    mon = ex.ForceMonitor()
+    press = [held + [(f, "held cracker_box", "table")] for f in (91.0, 75.0, 20.0, 95.0)]
+    got = [mon.excess(x) for x in press]
+    assert got[0] is None  # seen once
+    assert got[1] == (75.0, "held cracker_box", "table", ex.FORCE_LIMIT)  # median(0, 91, 75)
+    assert got[2] == (75.0, "held cracker_box", "table", ex.FORCE_LIMIT)  # median(91, 75, 20)
+    assert got[3] == (75.0, "held cracker_box", "table", ex.FORCE_LIMIT)  # median(75, 20, 95)
+    assert [f for f, *_ in mon.update(held)] == [30.0, 30.0, 20.0]  # median(20, 95, 0)
+
+
 def test_a_held_object_pressed_on_the_table_is_the_robot_touching_it(monkeypatch):
     monkeypatch.setitem(ex.WORKSPACE, "z", (-0.3, 0.8))
     with World() as world:

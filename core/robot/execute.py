@@ -23,7 +23,7 @@ from core.robot.control import CartesianImpedance, rotvec
 from core.robot.world import DT, World
 
 __all__ = ["FORCE_LIMIT", "MAX_RATE", "MAX_SPEED", "WORKSPACE", "ExecutionResult",
-           "contact_forces", "excessive_force", "execute_trajectory", "force_limit",
+           "ForceMonitor", "contact_forces", "excessive_force", "execute_trajectory", "force_limit",
            "held_bodies", "min_jerk", "speed_limited", "waypoint_trajectory",
            "workspace_violation"]
 
@@ -166,15 +166,58 @@ def force_limit(link: str, other: str, held: frozenset[str] = frozenset()) -> fl
     return FORCE_LIMIT
 
 
-def excessive_force(forces: list[tuple[float, str, str]]) -> tuple[float, str, str, float] | None:
+def excessive_force(forces: list[tuple[float, str, str]], held: frozenset[str] | None = None
+                    ) -> tuple[float, str, str, float] | None:
     """The first contact in ``forces`` above its :func:`force_limit`: ``(force, link, other,
-    limit)``, or None."""
-    held = held_bodies(forces)
+    limit)``, or None. ``held`` defaults to :func:`held_bodies` of ``forces``."""
+    held = held_bodies(forces) if held is None else held
     for f, link, other in forces:
         limit = force_limit(link, other, held)
         if f > limit:
             return f, link, other, limit
     return None
+
+
+class ForceMonitor:
+    """The safety monitor's view of :func:`contact_forces`: a held object's contact with the
+    world seen in one sample only is not a contact.
+
+    A box squeezed in the closed fingers while it still stands on the table rocks against it:
+    the solver reports spikes of 70-90 N lasting 2-5 ms every 0.1 s (its weight is 4 N), and
+    whether the 10 ms monitor caught one was chance (the dev split's demonstrations: 4 of 4
+    attempts of one pour demonstration). Each :meth:`update` (one per monitor sample) gives a
+    held object's every contact pair the median of its last three samples (0 where it was not in
+    contact): an impulse in one sample is dropped; a contact seen in two of three samples counts
+    at its middle value, so pressing the held object on something stops one sample (10 ms)
+    later than unfiltered. The robot's own links are driven rigidly and pass unfiltered: the
+    hand striking the table is a one-sample impulse too (97 N, then 45 N), and a collision.
+    """
+
+    WINDOW = 3
+
+    def __init__(self) -> None:
+        self._seen: dict[tuple[str, str], list[float]] = {}
+
+    def update(self, forces: list[tuple[float, str, str]]) -> list[tuple[float, str, str]]:
+        """Filter one sample of :func:`contact_forces`; the forces in the same form (held
+        objects' pairs whose filtered force is 0 left out)."""
+        out = [x for x in forces if not x[1].startswith("held ")]
+        new = {(link, other): f for f, link, other in forces if link.startswith("held ")}
+        for key in set(self._seen) | set(new):
+            last = [*self._seen.get(key, []), new.get(key, 0.0)][-self.WINDOW:]
+            if not any(last):
+                self._seen.pop(key, None)
+                continue
+            self._seen[key] = last
+            f = sorted([0.0] * (self.WINDOW - len(last)) + last)[self.WINDOW // 2]
+            if f > 0.0:
+                out.append((f, *key))
+        return sorted(out, reverse=True)
+
+    def excess(self, forces: list[tuple[float, str, str]]) -> tuple[float, str, str, float] | None:
+        """:meth:`update` with a new sample, then :func:`excessive_force` of the filtered
+        forces (which object is held is read from the new sample)."""
+        return excessive_force(self.update(forces), held_bodies(forces))
 
 
 def _continuous(quaternion: np.ndarray) -> np.ndarray:
@@ -320,6 +363,7 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     n = len(pos)
     twist = np.hstack([vel, omega])
     err_max = ang_max = f_max = 0.0
+    monitor = ForceMonitor()
     last_grip = None
     last_report = _time.perf_counter()
     reason = "completed"
@@ -355,7 +399,7 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         if step % _MONITOR_EVERY:
             continue
         forces = contact_forces(world)
-        fault = _check_safety(world, e, forces)
+        fault = _check_safety(world, e, forces, monitor)
         if forces:
             f_max = max(f_max, forces[0][0])
         if fault:
@@ -402,10 +446,10 @@ def override_rate(rate: float, load: float) -> float:
     return max(want, rate - 0.05) if want < rate else min(want, rate + 0.002)
 
 
-def _check_safety(world: World, tracking_error: float,
-                  forces: list[tuple[float, str, str]]) -> str | None:
+def _check_safety(world: World, tracking_error: float, forces: list[tuple[float, str, str]],
+                  monitor: ForceMonitor) -> str | None:
     arm = world.arm
-    excess = excessive_force(forces)
+    excess = monitor.excess(forces)
     if excess:
         f, link, other, limit = excess
         return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"

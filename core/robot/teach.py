@@ -24,7 +24,7 @@ from core.robot.control import (
     pose_error,
     quat_to_rot,
 )
-from core.robot.execute import contact_forces, excessive_force
+from core.robot.execute import ForceMonitor, contact_forces
 from core.robot.recording import Recording
 from core.robot.vec import dot, norm
 from core.robot.world import DT, World
@@ -149,7 +149,8 @@ class Recorder:
 
     The gripper channel is the commanded opening (0.08 open, 0.0 closing on an object with the force
     limit), the signal a kinesthetic-teaching button produces and the executor replays. The first
-    contact past the executor's safety limits (:func:`core.robot.execute.force_limit`) is noted
+    contact past the executor's safety limits (:func:`core.robot.execute.force_limit`, on forces
+    filtered as the executor's :class:`~core.robot.execute.ForceMonitor` filters them) is noted
     in the recording's ``meta["safety"]`` (None if there was none).
     """
 
@@ -169,6 +170,7 @@ class Recorder:
         self._count = 0
         self._t0 = 0.0
         self._safety: str | None = None
+        self._monitor = ForceMonitor()
 
     def start(self) -> None:
         """Begin a recording: snapshot the objects (the frames) and sample from now on."""
@@ -194,7 +196,7 @@ class Recorder:
         self._quat.append(quat)
         self._grip.append(self.world.arm.gripper_command)
         if self._safety is None:  # the first contact past the executor's safety limits
-            excess = excessive_force(contact_forces(self.world))
+            excess = self._monitor.excess(contact_forces(self.world))
             if excess:
                 f, link, other, _ = excess
                 self._safety = (f"{f:.0f} N between {link} and {other} at "
