@@ -19,8 +19,12 @@ def test_workspace_violation_is_refused_before_moving():
         t = np.array([0.0, 1.0])
         res = execute_trajectory(world, t, np.array([p0, [1.2, 0.0, 0.3]]), np.array([q0, q0]),
                                  np.array([0.08, 0.08]))
-        assert not res.ok and "workspace" in res.reason and "x = 1.200" in res.reason
+        assert not res.ok and "workspace" in res.reason
+        assert "x = 1.2000 m, 350.0 mm outside [0.15, 0.85]" in res.reason
         assert np.linalg.norm(world.arm.tcp_pose()[0] - p0) < 1e-6
+    # a sample just behind the boundary says by how much (it printed as "x = 0.150 m outside")
+    bad = ex.workspace_violation(np.array([[0.1496, 0.0, 0.3]]))
+    assert "x = 0.1496 m, 0.4 mm outside [0.15, 0.85]" in bad
 
 
 def test_pressing_into_the_table_stops_with_a_reason(monkeypatch):

@@ -96,8 +96,9 @@ def workspace_violation(position: np.ndarray) -> str | None:
         bad = np.flatnonzero((pos[:, k] < lo) | (pos[:, k] > hi))
         if bad.size:
             i = int(bad[0])
-            return (f"sample {i} leaves the workspace: {axis} = {pos[i, k]:.3f} m outside "
-                    f"[{lo:.2f}, {hi:.2f}]")
+            off = max(lo - pos[i, k], pos[i, k] - hi)
+            return (f"sample {i} leaves the workspace: {axis} = {pos[i, k]:.4f} m, "
+                    f"{off * 1000:.1f} mm outside [{lo:.2f}, {hi:.2f}]")
     reach = np.linalg.norm(pos - np.array([0.0, 0.0, 0.333]), axis=1)
     if reach.max() > WORKSPACE["reach"]:
         i = int(np.argmax(reach))
