@@ -32,7 +32,9 @@ WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0
 FORCE_LIMIT = 70.0
 """Largest allowed contact normal force (N) between a robot link and one other body."""
 FINGER_FORCE_LIMIT = 200.0
-"""Same for the fingers (they squeeze objects with 30 N each plus the 20 N finger coupling)."""
+"""Same for a finger on an object the hand does not hold (one finger closing on it first; they
+squeeze with 30 N each plus the 20 N finger coupling). On the held object: no limit
+(:func:`force_limit`)."""
 TRACKING_LIMIT = 0.10
 """Largest allowed TCP position error (m) before the execution stops."""
 _MONITOR_EVERY = 10
