@@ -109,6 +109,10 @@ def workspace_violation(position: np.ndarray) -> str | None:
     return None
 
 
+HELD = "held "
+"""Prefix of the pseudo-link under which :func:`contact_forces` lists a held object's contacts."""
+
+
 def contact_forces(world: World) -> list[tuple[float, str, str]]:
     """Summed normal force per (robot link, other body) pair: ``[(force, link, other), ...]``.
 
@@ -131,7 +135,7 @@ def contact_forces(world: World) -> list[tuple[float, str, str]]:
             continue
         for c in p.getContactPoints(bodyA=world.bodies[label], physicsClientId=world.client):
             if c[2] in names:  # the table, objects and distractors; not the arm, not particles
-                key = (f"held {label}", names[c[2]])
+                key = (HELD + label, names[c[2]])
                 sums[key] = sums.get(key, 0.0) + c[9]
     return sorted(((f, link, other) for (link, other), f in sums.items()), reverse=True)
 
@@ -169,11 +173,10 @@ def force_limit(link: str, other: str, held: frozenset[str] = frozenset()) -> fl
     return FORCE_LIMIT
 
 
-def excessive_force(forces: list[tuple[float, str, str]], held: frozenset[str] | None = None
-                    ) -> tuple[float, str, str, float] | None:
+def excessive_force(forces: list[tuple[float, str, str]]) -> tuple[float, str, str, float] | None:
     """The first contact in ``forces`` above its :func:`force_limit`: ``(force, link, other,
-    limit)``, or None. ``held`` defaults to :func:`held_bodies` of ``forces``."""
-    held = held_bodies(forces) if held is None else held
+    limit)``, or None."""
+    held = held_bodies(forces)
     for f, link, other in forces:
         limit = force_limit(link, other, held)
         if f > limit:
@@ -200,27 +203,29 @@ class ForceMonitor:
 
     def __init__(self) -> None:
         self._seen: dict[tuple[str, str], list[float]] = {}
+        """Held-object pair -> its last :data:`WINDOW` samples (N), oldest first."""
 
     def update(self, forces: list[tuple[float, str, str]]) -> list[tuple[float, str, str]]:
         """Filter one sample of :func:`contact_forces`; the forces in the same form (held
-        objects' pairs whose filtered force is 0 left out)."""
-        out = [x for x in forces if not x[1].startswith("held ")]
-        new = {(link, other): f for f, link, other in forces if link.startswith("held ")}
+        objects' pairs whose filtered force is 0 left out; the hand's own pairs, which say what
+        is held, unchanged)."""
+        out = [x for x in forces if not x[1].startswith(HELD)]
+        new = {(link, other): f for f, link, other in forces if link.startswith(HELD)}
         for key in set(self._seen) | set(new):
-            last = [*self._seen.get(key, []), new.get(key, 0.0)][-self.WINDOW:]
+            last = [*self._seen.get(key, [0.0] * self.WINDOW)[1:], new.get(key, 0.0)]
             if not any(last):
                 self._seen.pop(key, None)
                 continue
             self._seen[key] = last
-            f = sorted([0.0] * (self.WINDOW - len(last)) + last)[self.WINDOW // 2]
+            f = sorted(last)[self.WINDOW // 2]
             if f > 0.0:
                 out.append((f, *key))
         return sorted(out, reverse=True)
 
     def excess(self, forces: list[tuple[float, str, str]]) -> tuple[float, str, str, float] | None:
         """:meth:`update` with a new sample, then :func:`excessive_force` of the filtered
-        forces (which object is held is read from the new sample)."""
-        return excessive_force(self.update(forces), held_bodies(forces))
+        forces."""
+        return excessive_force(self.update(forces))
 
 
 def _continuous(quaternion: np.ndarray) -> np.ndarray:
