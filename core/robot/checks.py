@@ -12,7 +12,7 @@ import pybullet as p
 
 from core.objects import model_for
 from core.robot.control import quat_to_rot
-from core.robot.execute import contact_forces, excessive_force
+from core.robot.execute import contact_forces, excessive_force, force_message
 from core.robot.world import DT, World
 
 __all__ = ["THRESHOLDS", "CheckResult", "Thresholds", "grasped", "inserted", "placed_on",
@@ -256,7 +256,5 @@ def safe(world: World) -> CheckResult:
     """No robot contact force above the safety limits right now (collision / excessive force)."""
     excess = excessive_force(contact_forces(world))
     if excess:
-        f, link, other, limit = excess
-        return CheckResult(False, f"contact force {f:.1f} N between {link} and {other} "
-                                  f"exceeds {limit:.0f} N")
+        return CheckResult(False, force_message(excess))
     return CheckResult(True, "no excessive contact force")

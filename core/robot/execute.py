@@ -24,7 +24,7 @@ from core.robot.world import DT, World
 
 __all__ = ["FORCE_LIMIT", "MAX_RATE", "MAX_SPEED", "WORKSPACE", "ExecutionResult",
            "ForceMonitor", "contact_forces", "excessive_force", "execute_trajectory", "force_limit",
-           "held_bodies", "min_jerk", "speed_limited", "waypoint_trajectory",
+           "force_message", "held_bodies", "min_jerk", "speed_limited", "waypoint_trajectory",
            "workspace_violation"]
 
 WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0.86}
@@ -182,6 +182,12 @@ def excessive_force(forces: list[tuple[float, str, str]]) -> tuple[float, str, s
         if f > limit:
             return f, link, other, limit
     return None
+
+
+def force_message(excess: tuple[float, str, str, float]) -> str:
+    """The stop reason for an :func:`excessive_force` result."""
+    f, link, other, limit = excess
+    return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"
 
 
 class ForceMonitor:
@@ -459,8 +465,7 @@ def _check_safety(world: World, tracking_error: float, forces: list[tuple[float,
     arm = world.arm
     excess = monitor.excess(forces)
     if excess:
-        f, link, other, limit = excess
-        return f"contact force {f:.1f} N between {link} and {other} exceeds {limit:.0f} N"
+        return force_message(excess)
     dq = np.abs(arm.dq[:7])
     over = np.flatnonzero(dq > arm.velocity_limit)
     if over.size:
