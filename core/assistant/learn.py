@@ -49,9 +49,11 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
-LEARN_HYPER = {"extrapolation": True}
+LEARN_HYPER = {"extrapolation": True, "shrink_target": "isotropic"}
 """What CLASP's learning sets beyond the TP-KMP defaults (:data:`core.tpkmp.model.DEFAULTS`):
-extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`)."""
+extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`) and covariances shrunk towards a
+scaled identity per block (``shrink_target``: a skill is often learned from two or three
+demonstrations)."""
 
 
 def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = HELD_ANCHOR,
