@@ -268,25 +268,3 @@ def test_via_points_adapt_start_and_goal_in_the_world(model, demos):
     assert np.abs(after.position[mid] - before.position[mid]).max() < 2e-3
     assert model.local("object").n_reference == 100  # the original is untouched
 
-
-
-def test_isotropic_shrinkage_spreads_a_one_direction_spread_over_its_block():
-    """Two demonstrations differing along x only: the diagonal target leaves y and z as certain
-    as before, the isotropic one gives them beta times the block's mean variance; the block's
-    trace and the gripper are unchanged, and so is a covariance that is already isotropic."""
-    from core.tpkmp.model import shrunk
-
-    sigma = np.zeros((1, 7, 7))
-    sigma[0, 0, 0] = 9e-4  # 30 mm std along x
-    sigma[0, 3, 3], sigma[0, 6, 6] = 4e-2, 1e-4
-    diag = shrunk(sigma, 0.3, "diagonal")
-    iso = shrunk(sigma, 0.3, "isotropic")
-    np.testing.assert_allclose(diag, sigma)
-    np.testing.assert_allclose(np.diag(iso[0])[:3], [0.7 * 9e-4 + 0.3 * 3e-4, 0.3 * 3e-4,
-                                                     0.3 * 3e-4])
-    np.testing.assert_allclose(np.diag(iso[0])[3:6], [0.7 * 4e-2 + 0.3 * 4e-2 / 3,
-                                                      0.3 * 4e-2 / 3, 0.3 * 4e-2 / 3])
-    assert np.trace(iso[0, :3, :3]) == pytest.approx(np.trace(sigma[0, :3, :3]))
-    assert iso[0, 6, 6] == pytest.approx(1e-4)
-    round_ = np.eye(7)[None] * 2e-4
-    np.testing.assert_allclose(shrunk(round_, 0.3, "isotropic"), round_)

@@ -49,11 +49,9 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
-LEARN_HYPER = {"extrapolation": True, "shrink_target": "isotropic"}
+LEARN_HYPER = {"extrapolation": True}
 """What CLASP's learning sets beyond the TP-KMP defaults (:data:`core.tpkmp.model.DEFAULTS`):
-extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`) and covariances shrunk towards a
-scaled identity per block (``shrink_target``: a skill is often learned from two or three
-demonstrations)."""
+extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`)."""
 
 
 def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = HELD_ANCHOR,

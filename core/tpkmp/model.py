@@ -32,7 +32,7 @@ from core.tpkmp.poses import (
 )
 from core.tpkmp.serial import check_array, check_version
 
-__all__ = ["DEFAULTS", "TPKMP", "fusion_floor", "shrunk"]
+__all__ = ["DEFAULTS", "TPKMP", "fusion_floor"]
 
 TPKMP_VERSION = 1
 
@@ -46,7 +46,6 @@ DEFAULTS: dict = {
     "cov_scale": "auto",
     "gmm_reg": 1e-6,
     "shrinkage": 0.3,
-    "shrink_target": "diagonal",
     "block_covariance": True,
     "gmr_spread": False,
     "gmm_init": "time",
@@ -71,18 +70,6 @@ not matter in a phase spans only ``n_demos - 1`` directions; without shrinkage t
 directions look as certain as the regularisation floor and the product of Gaussians is pulled
 towards the wrong frame (measured on 4 synthetic pick-and-place demos: grasp error up to 22 mm
 without, < 3 mm with beta = 0.3).
-
-``shrink_target`` is what ``shrinkage`` shrinks towards: ``"diagonal"`` (each variance kept)
-or ``"isotropic"`` (within each block, the position, orientation and gripper, the block's mean
-variance: a scaled identity, the usual target for a covariance estimated from a few samples).
-From two demonstrations a frame's spread has one direction, the difference of the two; where
-that difference lies along an axis, the diagonal target keeps the other axes as certain as the
-floor, and in those the product of Gaussians follows a frame that does not govern the phase.
-The isotropic target spreads the frame's doubt over its block. Measured offline on the dev
-split's pour skills (base seeds 3, 4, 5; every pair of the 4 demonstrations, 12 layouts): the
-median distance of the 2-demonstration pour point from the demonstrated one 11.2 / 7.7 /
-14.4 mm with the diagonal target, 8.8 / 6.4 / 10.0 mm with the isotropic one; from all 4
-demonstrations 5.5 / 12.0 / 5.6 mm against 5.5 / 12.3 / 5.7 mm.
 
 ``block_covariance`` drops the reference covariance between the position, orientation and
 gripper blocks. From 2-5 demonstrations those cross terms are estimated from a handful of
@@ -171,18 +158,6 @@ def _alignment_features(local: dict, gripper: np.ndarray, names: list[str]) -> n
     return np.column_stack([*cols, gripper])
 
 
-def shrunk(sigma: np.ndarray, beta: float, target: str = "diagonal") -> np.ndarray:
-    """``(1 - beta) sigma + beta T`` for covariances ``sigma`` (N, D, D) with ``D`` = 7; ``T``
-    the diagonal of each (``"diagonal"``) or, per block of :data:`core.tpkmp.data.BLOCKS`, the
-    block's mean variance times the identity (``"isotropic"``); see ``shrink_target`` in
-    :data:`DEFAULTS`."""
-    var = np.diagonal(sigma, axis1=1, axis2=2).copy()
-    if target == "isotropic":
-        for idx in BLOCKS.values():
-            var[:, idx] = var[:, idx].mean(axis=1, keepdims=True)
-    return (1.0 - beta) * sigma + beta * (np.eye(sigma.shape[1]) * var[:, None, :])
-
-
 def _local_kmp(s: np.ndarray, xi: np.ndarray, hyper: dict) -> KMP:
     """GMM over (s, xi), GMR at N phases, KMP on that reference database."""
     gmm = GMM.fit(
@@ -190,8 +165,9 @@ def _local_kmp(s: np.ndarray, xi: np.ndarray, hyper: dict) -> KMP:
     )
     s_ref = np.linspace(0.0, 1.0, int(hyper["n_reference"]))
     mu, sigma = gmm.regress(s_ref, spread=bool(hyper["gmr_spread"]))
-    sigma = shrunk(sigma, float(hyper["shrinkage"]), hyper.get("shrink_target", "diagonal"))
-    sigma = sigma + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
+    beta = float(hyper["shrinkage"])
+    diag = np.eye(xi.shape[1]) * np.diagonal(sigma, axis1=1, axis2=2)[:, None, :]
+    sigma = (1.0 - beta) * sigma + beta * diag + hyper["gmm_reg"] * 1e-3 * np.eye(xi.shape[1])
     if hyper.get("block_covariance", False):
         block = np.zeros((xi.shape[1],) * 2, bool)
         for idx in BLOCKS.values():

@@ -122,7 +122,6 @@ HYPER_BOUNDS: dict[str, Any] = {
     "cov_scale": ("auto", None, MODEL_BOUNDS["cov_scale"]),
     "gmm_reg": Bound(0.0, 1.0),
     "shrinkage": Bound(0.0, 1.0),
-    "shrink_target": ("diagonal", "isotropic"),
     "block_covariance": bool,
     "gmr_spread": bool,
     "gmm_init": ("time", "kmeans"),
