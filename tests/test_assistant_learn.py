@@ -7,7 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.assistant.learn import LearningError, fit_model, learn_skill
+import shutil
+
+from core.assistant.learn import LEARN_HYPER, LearningError, fit_model, learn_skill
+from core.assistant.seeds import retrain_seeds
 from core.assistant.session import Assistant
 from core.tpkmp import Frame
 from core.vlm.reasoner import make_reasoner
@@ -36,6 +39,24 @@ def test_seed_retrains_to_the_shipped_model(name):
     np.testing.assert_allclose(b.position, a.position, atol=1e-9)
     np.testing.assert_allclose(b.quaternion, a.quaternion, atol=1e-9)
     np.testing.assert_allclose(b.covariance, a.covariance, atol=1e-12)
+
+
+def test_retraining_the_seeds_keeps_their_recordings(tmp_path):
+    """``python -m core.assistant.seeds --retrain``: the model is trained again with the current
+    learning; the demonstrations and the schema are the shipped ones, byte for byte."""
+    shutil.copytree(SEEDS_DIR / "pick_and_place", tmp_path / "pick_and_place")
+    model_path = tmp_path / "pick_and_place" / "skill.yaml"
+    model_path.write_text(model_path.read_text().replace("coupling: true", "coupling: false"))
+    assert retrain_seeds(tmp_path, only=["pick_and_place"]) == ["pick_and_place"]
+    for demo in sorted((SEEDS_DIR / "pick_and_place" / "demos").glob("*.npz")):
+        assert (tmp_path / "pick_and_place" / "demos" / demo.name).read_bytes() == demo.read_bytes()
+    shipped, again = load_skill_dir(SEEDS_DIR / "pick_and_place"), load_skill_dir(model_path.parent)
+    assert again.schema == shipped.schema
+    assert all(again.model.hyper[k] == v for k, v in LEARN_HYPER.items())
+    phase = np.linspace(0, 1, 30)
+    frames = FRAMES["pick_and_place"]
+    np.testing.assert_allclose(again.model.predict(frames, phase).position,
+                               shipped.model.predict(frames, phase).position, atol=1e-9)
 
 
 @pytest.mark.parametrize("name, action, phases, params", [

@@ -49,9 +49,10 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
-LEARN_HYPER = {"extrapolation": True}
+LEARN_HYPER = {"extrapolation": True, "coupling": True}
 """What CLASP's learning sets beyond the TP-KMP defaults (:data:`core.tpkmp.model.DEFAULTS`):
-extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`)."""
+extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`) and the orientation coupled to the
+frame that governs the position (:mod:`core.tpkmp.coupling`)."""
 
 
 def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = HELD_ANCHOR,

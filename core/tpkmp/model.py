@@ -15,6 +15,7 @@ import numpy as np
 
 from core.tpkmp.alignment import align_indices
 from core.tpkmp.arrangement import arrangement_stats, inflation, looseness
+from core.tpkmp.coupling import GRID, coupling_scale
 from core.tpkmp.data import BLOCKS, Demonstration, Trajectory
 from core.tpkmp.fusion import fuse_poses, local_to_world
 from core.tpkmp.gmm import GMM
@@ -55,6 +56,7 @@ DEFAULTS: dict = {
     "fusion_iterations": 3,
     "fusion_floor": [0.001, 0.02],
     "extrapolation": False,
+    "coupling": False,
 }
 """Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
 
@@ -94,6 +96,12 @@ the covariance system 10x better, so the fused prediction is far less sensitive 
 demonstrated arrangement and inflates a frame's configuration-induced spread when the frames
 stand beyond it (:mod:`core.tpkmp.arrangement`); inside the demonstrated arrangement the
 prediction is the plain product.
+
+``coupling`` (off by default; skills learned by CLASP turn it on) lets a frame that governs
+the position also govern the orientation where no other frame is clearly surer of it
+(:mod:`core.tpkmp.coupling`): from two demonstrations that did not vary an object's yaw, a
+frame that does not matter looks as certain of the hand's turn as the one that does, and the
+plain product closed the fingers between the two.
 
 ``gmr_spread`` adds the between-component spread to the GMR covariance (law of total
 covariance). Off by default: a broad component's linear regression extrapolated far from its
@@ -328,9 +336,10 @@ class TPKMP:
     def predict(self, frames: dict[str, Frame], phase=None) -> Trajectory:
         """Fused trajectory for the current frames.
 
-        A composed model's governance (:func:`core.tpkmp.composition.governance`) scales each
-        frame's covariance before the product that gives the mean; the returned covariance is
-        the plain product's (how certain the frames are, not how much each one yielded).
+        A composed model's governance (:func:`core.tpkmp.composition.governance`), or a learned
+        one's coupling (:mod:`core.tpkmp.coupling`), scales each frame's covariance before the
+        product that gives the mean; the returned covariance is the plain product's (how certain
+        the frames are, not how much each one yielded).
 
         Parameters
         ----------
@@ -353,6 +362,14 @@ class TPKMP:
         gov = self.hyper.get("governance")
         if gov:  # the governed product gives the motion; the plain one, the frames' certainty
             c = np.stack([_yield(c[i], gov, n, phase) for i, n in enumerate(self.frame_names)])
+            pos, quat, grip, _ = fuse_poses(p, q, g, c, iters)
+        elif self.hyper.get("coupling") and len(self.frame_names) > 1:
+            grid = np.linspace(0.0, 1.0, GRID)
+            grid_cov = np.stack([m[3] for m in self._mapped(frames, grid)])
+            root = np.sqrt(coupling_scale(phase, grid_cov, grid))  # (P, T)
+            c = c.copy()
+            c[:, :, 3:6, :] *= root[:, :, None, None]
+            c[:, :, :, 3:6] *= root[:, :, None, None]
             pos, quat, grip, _ = fuse_poses(p, q, g, c, iters)
         return Trajectory(phase, pos, continuous(quat), grip, cov, self.duration)
 

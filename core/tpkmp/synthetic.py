@@ -31,10 +31,12 @@ _KEYFRAMES = [
 ]
 
 
-def random_frame(rng: np.random.Generator, center, spread: float = 0.1) -> Frame:
-    """A table-top frame near ``center`` (3,) with a random yaw."""
+def random_frame(rng: np.random.Generator, center, spread: float = 0.1,
+                 yaw: float | None = None) -> Frame:
+    """A table-top frame near ``center`` (3,) with a random yaw (or ``yaw``, rad)."""
     pos = np.asarray(center, float) + np.array([*rng.uniform(-spread, spread, 2), 0.0])
-    yaw = rng.uniform(-np.pi / 3, np.pi / 3)
+    drawn = rng.uniform(-np.pi / 3, np.pi / 3)
+    yaw = drawn if yaw is None else yaw
     return Frame(pos, [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
 
 
@@ -74,6 +76,7 @@ def pick_place_demos(
     world: Frame | None = None,
     noise: float = 5e-4,
     spread: float = 0.1,
+    yaws: dict[str, float] | None = None,
 ) -> list[Demonstration]:
     """Pick-and-place demonstrations with frames ``object`` and ``target``.
 
@@ -91,14 +94,18 @@ def pick_place_demos(
         Std of smooth position noise, metres.
     spread : float
         Half-range of the random frame placement, metres.
+    yaws : dict of str to float, optional
+        Frames (``object``, ``target``) whose yaw (rad) every demonstration keeps, as a teacher
+        who never turns an object would; the positions still vary.
     """
     rng = np.random.default_rng(seed)
     world = world or Frame.identity()
     demos = []
     for _ in range(n_demos):
+        yaws = yaws or {}
         frames = {
-            "object": random_frame(rng, (0.5, -0.2, 0.02), spread),
-            "target": random_frame(rng, (0.5, 0.25, 0.02), spread),
+            "object": random_frame(rng, (0.5, -0.2, 0.02), spread, yaws.get("object")),
+            "target": random_frame(rng, (0.5, 0.25, 0.02), spread, yaws.get("target")),
         }
         start = np.array([0.3, 0.0, 0.45]) + rng.uniform(-0.03, 0.03, 3)
         keys = _keyframe_poses(frames, start)
