@@ -25,6 +25,10 @@ def test_workspace_violation_is_refused_before_moving():
     # a sample just behind the boundary says by how much (it printed as "x = 0.150 m outside")
     bad = ex.workspace_violation(np.array([[0.1496, 0.0, 0.3]]))
     assert "x = 0.1496 m, 0.4 mm outside [0.15, 0.85]" in bad
+    # and so does the reach (it printed "0.861 m from the shoulder > 0.86")
+    far = np.array([[0.84, 0.0, 0.333 + np.sqrt(0.8611**2 - 0.84**2)]])
+    assert ex.workspace_violation(far) == (
+        "sample 0 is out of reach: 0.8611 m from the shoulder, 1.1 mm beyond the 0.86 m reach")
 
 
 def test_pressing_into_the_table_stops_with_a_reason(monkeypatch):

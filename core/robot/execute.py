@@ -104,8 +104,9 @@ def workspace_violation(position: np.ndarray) -> str | None:
     reach = np.linalg.norm(pos - np.array([0.0, 0.0, 0.333]), axis=1)
     if reach.max() > WORKSPACE["reach"]:
         i = int(np.argmax(reach))
-        return (f"sample {i} is out of reach: {reach[i]:.3f} m from the shoulder > "
-                f"{WORKSPACE['reach']}")
+        over = reach[i] - WORKSPACE["reach"]
+        return (f"sample {i} is out of reach: {reach[i]:.4f} m from the shoulder, "
+                f"{over * 1000:.1f} mm beyond the {WORKSPACE['reach']:.2f} m reach")
     return None
 
 
