@@ -4,10 +4,10 @@ clear error that loses nothing."""
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
-
-import shutil
 
 from core.assistant.learn import LEARN_HYPER, LearningError, fit_model, learn_skill
 from core.assistant.seeds import retrain_seeds

@@ -217,3 +217,43 @@ def test_an_opening_over_the_objects_goes_up_across_and_down():
     np.testing.assert_allclose(middle[:, 2], 0.30, atol=1e-9)  # across at the height
     step = np.linalg.norm(np.diff(out.position[:k + 1], axis=0), axis=1)
     assert step.max() < 3 * np.linalg.norm(out.position[k] - start) / k + 0.02  # no jumps
+
+
+def test_a_frame_choice_whose_path_leaves_the_workspace_is_passed_over(monkeypatch):
+    """The executor refuses a path that leaves its workspace; the planner screens for it, so the
+    plate (round: twelve equivalent frames) is approached by another turn. Here the workspace
+    refuses exactly the path of the choice the planner takes first."""
+    from core.assistant.trajectory import plan_execution
+    from core.evaluation.trials import perceive
+    from core.robot import execute as ex
+    from core.robot.scenes import make_scene
+    from core.robot.world import World
+    from skill_library.library import SEEDS_DIR, load_skill_dir
+
+    skill = load_skill_dir(SEEDS_DIR / "pick_and_place")
+    bindings = {"object": "apple", "target": "plate"}
+    with World(seed=21) as world:
+        world.load_scene(make_scene("pick_place", seed=21))
+        obs = perceive(world, "truth")
+        first = plan_execution(skill, obs, bindings, world)
+        assert first.plan.feasible and ex.workspace_violation(first.trajectory.position) is None
+        real = ex.outside_workspace
+
+        def refuses_the_first(position):
+            same = position.shape == first.trajectory.position.shape and np.allclose(
+                position, first.trajectory.position)
+            return np.ones(len(position), bool) if same else real(position)
+
+        monkeypatch.setattr(ex, "outside_workspace", refuses_the_first)
+        other = plan_execution(skill, obs, bindings, world)
+        assert other.plan.feasible and not other.touching
+        assert not refuses_the_first(other.trajectory.position).any()  # not the first's path
+
+
+def test_the_workspace_mask_and_the_refusal_agree():
+    from core.robot import execute as ex
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        pos = rng.uniform([0.0, -0.8, -0.1], [1.0, 0.8, 0.9], (3, 3))
+        assert ex.outside_workspace(pos).any() == (ex.workspace_violation(pos) is not None)

@@ -253,11 +253,14 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     wrist and elbow change), for the arm's reach along the predicted path
     (:func:`core.robot.plan.plan_joints` at :data:`SCREEN_SAMPLES` samples) and for postures
     that put the arm or the hand into an object (:class:`core.robot.clearance.PlanningScene`,
-    built from the observation). The first that is reached everywhere, with no joint pinned at
-    a limit, no switch of inverse-kinematics branch (:attr:`core.robot.plan.JointPlan.jumps`)
-    and touching nothing, at the screen's samples and then at the full plan's (one per
-    :data:`CHECK_STEP` of travel), runs; else the one with the fewest unreachable, switching or
-    touching samples, then the fewest pinned, then the least joint travel. Only when no choice
+    built from the observation), and for leaving the executor's workspace
+    (:func:`core.robot.execute.outside_workspace`, which it would refuse). The first that is
+    reached everywhere, with no joint pinned at a limit, no switch of inverse-kinematics branch
+    (:attr:`core.robot.plan.JointPlan.jumps`), inside the workspace and touching nothing, at the
+    screen's samples and then at the full plan's (one per :data:`CHECK_STEP` of travel), runs;
+    else the one with the fewest unreachable, switching, touching or outside samples (the share
+    of the path outside counted as that share of the screen's samples), then the fewest pinned,
+    then the least joint travel. Only when no choice
     clears the objects on the straight move from the start is each tried again with the move
     going up and over them (:func:`leave_from` with :func:`over_height`: the straight line from
     the home pose to a grasp beside a tall box can cut the box's corner). A box turned so that
@@ -267,6 +270,7 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.clearance import PlanningScene
+    from core.robot.execute import outside_workspace
     from core.robot.plan import SAMPLES, plan_joints
     from core.tpkmp.poses import quat_to_matrix
 
@@ -297,12 +301,13 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
             traj = leave_from(hand_turned(predicted[c]) if turned else predicted[c], *start,
                               over=lift)
             quick, touching = check(traj, SCREEN_SAMPLES)
+            outside = float(outside_workspace(traj.position).mean())
             full = None
-            if quick.feasible and not touching:  # confirmed on the full plan's samples
+            if quick.feasible and not touching and not outside:  # confirmed on the full plan's
                 full = check(traj, full_samples(traj))
                 if full[0].feasible and not full[1]:
                     return Execution(traj, frames, *full, len(choices))
-            cost = quick.cost() + touching * COLLISION_COST
+            cost = quick.cost() + (touching + outside * SCREEN_SAMPLES) * COLLISION_COST
             if best is None or cost < best[0] - 1e-9:
                 best = (cost, traj, frames, full)
         _, traj, frames, full = best

@@ -90,6 +90,20 @@ def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
 
 
+SHOULDER = np.array([0.0, 0.0, 0.333])
+"""The point (m, world) from which :data:`WORKSPACE`'s reach is measured."""
+
+
+def outside_workspace(position: np.ndarray) -> np.ndarray:
+    """Which positions (T, 3) :func:`workspace_violation` refuses, shape (T,) bool."""
+    pos = np.asarray(position, dtype=float).reshape(-1, 3)
+    out = np.linalg.norm(pos - SHOULDER, axis=1) > WORKSPACE["reach"]
+    for k, axis in enumerate("xyz"):
+        lo, hi = WORKSPACE[axis]
+        out |= (pos[:, k] < lo) | (pos[:, k] > hi)
+    return out
+
+
 def workspace_violation(position: np.ndarray) -> str | None:
     """A reason string if any position (T, 3) leaves :data:`WORKSPACE`, else None."""
     pos = np.asarray(position, dtype=float).reshape(-1, 3)
@@ -101,7 +115,7 @@ def workspace_violation(position: np.ndarray) -> str | None:
             off = max(lo - pos[i, k], pos[i, k] - hi)
             return (f"sample {i} leaves the workspace: {axis} = {pos[i, k]:.4f} m, "
                     f"{off * 1000:.1f} mm outside [{lo:.2f}, {hi:.2f}]")
-    reach = np.linalg.norm(pos - np.array([0.0, 0.0, 0.333]), axis=1)
+    reach = np.linalg.norm(pos - SHOULDER, axis=1)
     if reach.max() > WORKSPACE["reach"]:
         i = int(np.argmax(reach))
         over = reach[i] - WORKSPACE["reach"]
