@@ -46,7 +46,9 @@ def test_retraining_the_seeds_keeps_their_recordings(tmp_path):
     learning; the demonstrations and the schema are the shipped ones, byte for byte."""
     shutil.copytree(SEEDS_DIR / "pick_and_place", tmp_path / "pick_and_place")
     model_path = tmp_path / "pick_and_place" / "skill.yaml"
-    model_path.write_text(model_path.read_text().replace("coupling: true", "coupling: false"))
+    text = model_path.read_text()
+    model_path.write_text(text.replace("extrapolation: true", "extrapolation: false"))
+    assert not load_skill_dir(model_path.parent).model.hyper["extrapolation"]
     assert retrain_seeds(tmp_path, only=["pick_and_place"]) == ["pick_and_place"]
     for demo in sorted((SEEDS_DIR / "pick_and_place" / "demos").glob("*.npz")):
         assert (tmp_path / "pick_and_place" / "demos" / demo.name).read_bytes() == demo.read_bytes()

@@ -19,6 +19,9 @@ one margin width, the weight is smoothed over the phase, and the factor is geome
 the hand never switches its orientation source abruptly: a linear factor ``1 + GAIN w`` already
 hands the orientation over at ``w = 0.01``, which turned the synthetic pick-and-place hand up to
 30 degrees away from the plain product in transit, where neither frame governs.
+
+It is an option (``TPKMP.fit(coupling=True)``), off in CLASP's learning: measured on the
+evaluation it did not pay (see ``coupling`` in :data:`core.tpkmp.model.DEFAULTS`).
 """
 
 from __future__ import annotations
