@@ -258,11 +258,11 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     reached everywhere, with no joint pinned at a limit, no switch of inverse-kinematics branch
     (:attr:`core.robot.plan.JointPlan.jumps`), inside the workspace and touching nothing, at the
     screen's samples and then at the full plan's (one per :data:`CHECK_STEP` of travel), runs;
-    else the one with the fewest unreachable, switching, touching or outside samples (the share
-    of the path outside counted as that share of the screen's samples), then the fewest pinned,
-    then the least joint travel. Only when no choice
-    clears the objects on the straight move from the start is each tried again with the move
-    going up and over them (:func:`leave_from` with :func:`over_height`: the straight line from
+    else the first plan that is clean but leaves the workspace (the executor refuses it before
+    moving: a clear refusal, safer than a path that touches); else the one with the fewest
+    unreachable, switching or touching samples, then the fewest pinned, then the least joint
+    travel. Only when no choice clears the objects on the straight move from the start is each
+    tried again with the move going up and over them (:func:`leave_from` with :func:`over_height`: the straight line from
     the home pose to a grasp beside a tall box can cut the box's corner). A box turned so that
     its demonstrated end would need the wrist past its limits is taken by its other end or with
     the hand the other way up, a can on the far side is poured into from a side the arm
@@ -291,6 +291,7 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         return plan, touching
 
     best = None
+    clean_outside = None  # the first clean plan that leaves the workspace, if no other is clean
     over = over_height(observation)
     predicted: dict[int, Trajectory] = {}
     with PlanningScene(observation) as scene:
@@ -301,15 +302,18 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
             traj = leave_from(hand_turned(predicted[c]) if turned else predicted[c], *start,
                               over=lift)
             quick, touching = check(traj, SCREEN_SAMPLES)
-            outside = float(outside_workspace(traj.position).mean())
             full = None
-            if quick.feasible and not touching and not outside:  # confirmed on the full plan's
+            if quick.feasible and not touching:  # confirmed on the full plan's samples
                 full = check(traj, full_samples(traj))
                 if full[0].feasible and not full[1]:
-                    return Execution(traj, frames, *full, len(choices))
-            cost = quick.cost() + (touching + outside * SCREEN_SAMPLES) * COLLISION_COST
+                    if not outside_workspace(traj.position).any():
+                        return Execution(traj, frames, *full, len(choices))
+                    clean_outside = clean_outside or Execution(traj, frames, *full, len(choices))
+            cost = quick.cost() + touching * COLLISION_COST
             if best is None or cost < best[0] - 1e-9:
                 best = (cost, traj, frames, full)
+        if clean_outside is not None:  # the executor refuses it before moving: the safe end
+            return clean_outside
         _, traj, frames, full = best
         plan, touching = full or check(traj, full_samples(traj))
     return Execution(traj, frames, plan, touching, len(choices))
