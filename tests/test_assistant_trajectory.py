@@ -248,6 +248,10 @@ def test_a_frame_choice_whose_path_leaves_the_workspace_is_passed_over(monkeypat
         other = plan_execution(skill, obs, bindings, world)
         assert other.plan.feasible and not other.touching
         assert not refuses_the_first(other.trajectory.position).any()  # not the first's path
+        # with every path outside, the first clean one is still returned (and refused unmoved)
+        monkeypatch.setattr(ex, "outside_workspace", lambda pos: np.ones(len(pos), bool))
+        again = plan_execution(skill, obs, bindings, world)
+        assert np.allclose(again.trajectory.position, first.trajectory.position)
 
 
 def test_the_workspace_mask_and_the_refusal_agree():

@@ -262,8 +262,9 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     moving: a clear refusal, safer than a path that touches); else the one with the fewest
     unreachable, switching or touching samples, then the fewest pinned, then the least joint
     travel. Only when no choice clears the objects on the straight move from the start is each
-    tried again with the move going up and over them (:func:`leave_from` with :func:`over_height`: the straight line from
-    the home pose to a grasp beside a tall box can cut the box's corner). A box turned so that
+    tried again with the move going up and over them (:func:`leave_from` with
+    :func:`over_height`: the straight line from the home pose to a grasp beside a tall box can
+    cut the box's corner). A box turned so that
     its demonstrated end would need the wrist past its limits is taken by its other end or with
     the hand the other way up, a can on the far side is poured into from a side the arm
     reaches, as a person would.
