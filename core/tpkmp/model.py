@@ -102,7 +102,8 @@ no other frame is clearly surer of it (:mod:`core.tpkmp.coupling`): from two dem
 that did not vary an object's yaw, a frame that does not matter looks as certain of the hand's
 turn as the one that does, and the plain product closed the fingers between the two. CLASP's
 learning leaves it off: on the evaluation it did not pay (dev 2-demonstration pours 4/12 with
-it, 4/12 in an earlier run without; test base seed 1's pose suite 15/30 against 23/30).
+it, 4/12 in an earlier run without; dev pose suite 73/90 against 75/90; test base seed 1's
+pose suite 15/30 against 23/30).
 
 ``gmr_spread`` adds the between-component spread to the GMR covariance (law of total
 covariance). Off by default: a broad component's linear regression extrapolated far from its
