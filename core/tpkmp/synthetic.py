@@ -35,7 +35,7 @@ def random_frame(rng: np.random.Generator, center, spread: float = 0.1,
                  yaw: float | None = None) -> Frame:
     """A table-top frame near ``center`` (3,) with a random yaw (or ``yaw``, rad)."""
     pos = np.asarray(center, float) + np.array([*rng.uniform(-spread, spread, 2), 0.0])
-    drawn = rng.uniform(-np.pi / 3, np.pi / 3)
+    drawn = rng.uniform(-np.pi / 3, np.pi / 3)  # drawn either way: a seed keeps its positions
     yaw = drawn if yaw is None else yaw
     return Frame(pos, [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
 
