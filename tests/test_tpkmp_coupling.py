@@ -6,6 +6,8 @@ import pytest
 from core.tpkmp import TPKMP, Frame
 from core.tpkmp.composition import compose
 from core.tpkmp.coupling import GAIN, coupling_scale, coupling_weights
+from core.tpkmp.model import DEFAULTS
+from core.tpkmp.serial import HYPER_BOUNDS, validate_hyper
 from core.tpkmp.synthetic import pick_place_demos
 
 
@@ -111,3 +113,10 @@ def test_composition_drops_the_parts_coupling():
     b = TPKMP.fit(pick_place_demos(3, seed=2), coupling=True)
     composed = compose([(a, "object"), (b, "target")])
     assert "coupling" not in composed.hyper
+
+
+def test_every_hyperparameter_has_a_bound_and_coupling_is_a_bool():
+    assert set(DEFAULTS) <= set(HYPER_BOUNDS)
+    validate_hyper({"coupling": True}, "model.hyper")
+    with pytest.raises(ValueError, match="coupling"):
+        validate_hyper({"coupling": 3}, "model.hyper")

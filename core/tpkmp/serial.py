@@ -131,6 +131,7 @@ HYPER_BOUNDS: dict[str, Any] = {
     "fusion_iterations": Bound(1, 20, integer=True),
     "fusion_floor": (Bound(0.0, 1.0, unit="m"), Bound(0.0, 1.0, unit="rad")),
     "extrapolation": bool,
+    "coupling": bool,
 }
 """Bounds of the fit hyperparameters (``model.hyper`` and ``provenance.hyperparameters``);
 ``fusion_iterations`` is run at every prediction, the sizes at every retraining."""
