@@ -3,6 +3,12 @@ error and how the table and the arm take it out again."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -228,3 +234,23 @@ def test_a_distractor_in_a_catalogue_colour_is_still_unknown(appearance):
         near = [o for o in obs.objects
                 if np.linalg.norm(o.position[:2] - np.asarray(d["position"])[:2]) < 0.05]
         assert near and all(o.label.startswith("unknown") for o in near), (d["name"], near)
+
+
+def test_loading_a_texture_leaves_no_file_behind_even_when_the_process_skips_atexit(tmp_path):
+    """Pool workers exit through ``os._exit``: a texture must not outlive its loading."""
+    script = textwrap.dedent("""
+        import os
+        import numpy as np
+        import pybullet as p
+        from core.robot.visuals import load_texture
+        client = p.connect(p.DIRECT)
+        tid = load_texture(client, np.full((8, 8, 3), 200, np.uint8))
+        print(tid)
+        os._exit(0)
+    """)
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                         text=True, timeout=120, cwd=Path(__file__).parents[1])
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout.split()[-1]) >= 0
+    assert list(tmp_path.iterdir()) == []

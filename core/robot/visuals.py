@@ -8,15 +8,13 @@ the angle around the axis, ``v`` the radius, for round parts; the face itself, f
 PyBullet's own cylinder visual is drawn with domed caps by its CPU renderer; these meshes are
 flat where the bodies are.
 
-Textures reach PyBullet through image files (``loadTexture``): each is written to a private
-temporary directory, loaded and deleted at once.
+Textures reach PyBullet through image files (``loadTexture``): each is written to a temporary
+file, loaded and deleted at once.
 """
 
 from __future__ import annotations
 
-import atexit
 import os
-import shutil
 import tempfile
 
 import cv2
@@ -232,20 +230,14 @@ def visual_shape(client: int, mesh: Mesh, rgba=(1.0, 1.0, 1.0, 1.0)) -> int:
                                rgbaColor=list(rgba), physicsClientId=client)
 
 
-_TEXTURE_DIR: list[str] = []
-
-
-def _texture_dir() -> str:
-    if not _TEXTURE_DIR:
-        path = tempfile.mkdtemp(prefix="clasp-textures-")
-        atexit.register(shutil.rmtree, path, True)
-        _TEXTURE_DIR.append(path)
-    return _TEXTURE_DIR[0]
-
-
 def load_texture(client: int, image: np.ndarray) -> int:
-    """Hand an RGB image, shape (H, W, 3) uint8 (row 0 at the top), to PyBullet; its texture id."""
-    fd, path = tempfile.mkstemp(suffix=".png", dir=_texture_dir())
+    """Hand an RGB image, shape (H, W, 3) uint8 (row 0 at the top), to PyBullet; its texture id.
+
+    PyBullet reads textures from files only: the image goes through a temporary PNG that is
+    removed as soon as it is loaded (no directory is kept, so a worker process that exits
+    without running ``atexit`` handlers, as multiprocessing's do, leaves nothing behind).
+    """
+    fd, path = tempfile.mkstemp(prefix="clasp-texture-", suffix=".png")
     os.close(fd)
     try:
         if not cv2.imwrite(path, np.ascontiguousarray(image[:, :, ::-1])):
