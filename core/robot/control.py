@@ -155,8 +155,11 @@ class GravityCompensation:
 class CartesianImpedance:
     """Cartesian impedance control of the TCP with velocity feed-forward and a null-space posture.
 
-    ``tau = g + J^T (K e + D (v_d - v)) + N (k_n (q_n - q) - d_n dq)``, with ``d_n`` critical
-    posture damping plus ``c diag(M)`` (all inside the null space, so the TCP stiffness is exact).
+    ``tau = g + J^T (K e + D (v_d - v)) + N (k_n (q_n - q) + d_n (dq_n - dq))``, with ``d_n``
+    critical posture damping plus ``c diag(M)`` (all inside the null space, so the TCP stiffness
+    is exact). The posture's velocity ``dq_n`` is fed forward: a posture that moves (the planned
+    elbow along a path) is tracked without the lag ``d_n dq_n / k_n`` that damping against the
+    joint velocity alone leaves (about 1 rad/(rad/s) at the default gains).
 
     Parameters
     ----------
@@ -177,6 +180,8 @@ class CartesianImpedance:
     target_rotation : ndarray, shape (3, 3)
     target_twist : ndarray, shape (6,)
         Feed-forward linear and angular velocity of the target.
+    posture_velocity : ndarray, shape (7,)
+        Feed-forward joint velocity of ``posture`` (rad/s); zero for a posture at rest.
     error : ndarray, shape (6,)
         Last pose error.
     wrench : ndarray, shape (6,)
@@ -190,6 +195,7 @@ class CartesianImpedance:
         self.zeta = zeta
         self.null_stiffness = null_stiffness
         self.posture = np.asarray(posture, dtype=float)
+        self.posture_velocity = np.zeros(7)
         self.joint_damping = joint_damping
         self.target_position = np.zeros(3)
         self.target_rotation = np.eye(3)
@@ -229,7 +235,8 @@ class CartesianImpedance:
             self._refresh(kin)
         self.error = pose_error(self.target_position, self.target_rotation, kin)
         self.wrench = self.stiffness * self.error + self._D @ (self.target_twist - kin.velocity)
-        tau0 = self.null_stiffness * (self.posture - q[:7]) - self._dn * dq[:7]
+        tau0 = (self.null_stiffness * (self.posture - q[:7])
+                + self._dn * (self.posture_velocity - dq[:7]))
         return kin.gravity + kin.jacobian.T @ self.wrench + self._N @ tau0
 
     def __call__(self, world: World) -> None:

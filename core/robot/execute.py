@@ -354,8 +354,11 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
     postures : (array (K,), array (K, 7)), optional
         Joint postures at times of the given trajectory (e.g. planned by
         :func:`core.robot.plan.plan_joints`): the controller's null-space posture follows them
-        (interpolated) instead of staying at home, so the elbow goes the way the plan found
-        reachable.
+        (interpolated, their velocity fed forward) instead of staying at home, so the elbow goes
+        the way the plan found reachable. Without the feed-forward the posture lagged by up to
+        1 rad where the plan swung the elbow across (dev pose suite, base seed 3, configuration
+        4): the arm took another branch, held its wrist at the limit 24 mm off the grasp and
+        pushed the box away; with it the arm stays on the plan (0 mm) and pours.
 
     Returns
     -------
@@ -388,6 +391,12 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         on_clock = np.interp(pt, given, time) - time[0]
         tt = (np.arange(len(pos)) - n_app) * DT
         posture = np.column_stack([np.interp(tt, on_clock, pq[:, j]) for j in range(7)])
+        # fed forward up to the speed at which the override steps in: a branch switch in the
+        # plan (a posture jump the arm cannot make) must not fling the elbow across
+        cap = OVERRIDE_FROM * world.arm.velocity_limit[:7]
+        posture_velocity = np.zeros_like(posture)
+        if len(posture) > 1:
+            posture_velocity = np.clip(np.gradient(posture, DT, axis=0), -cap, cap)
     arm = world.arm
     n = len(pos)
     twist = np.hstack([vel, omega])
@@ -407,6 +416,7 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         imp.target_twist = rate * twist[k]
         if posture is not None:
             imp.posture = posture[k]
+            imp.posture_velocity = rate * posture_velocity[k]
         g = grip[k]
         if last_grip is None or (g < 0.04) != (last_grip < 0.04) or abs(g - last_grip) > 1e-3:
             arm.set_gripper(g)
@@ -440,6 +450,7 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
         if progress is not None and _time.perf_counter() - last_report >= 0.1:
             progress(k / n)
             last_report = _time.perf_counter()
+    imp.posture_velocity = np.zeros(7)  # the posture holds still from here on
     if not ok:
         imp.hold_current(world)
         world.step(int(0.2 / DT))
