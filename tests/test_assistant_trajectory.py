@@ -261,3 +261,25 @@ def test_the_workspace_mask_and_the_refusal_agree():
     for _ in range(200):
         pos = rng.uniform([0.0, -0.8, -0.1], [1.0, 0.8, 0.9], (3, 3))
         assert ex.outside_workspace(pos).any() == (ex.workspace_violation(pos) is not None)
+
+
+def test_a_path_a_fraction_of_a_millimetre_past_the_wall_is_moved_onto_it():
+    """Near the base the arm's reach ends about at the x = 0.15 m wall: a clean path crossing it
+    by 0.3 mm runs along the wall instead of being refused; 5 mm past it stays refused."""
+    from core.assistant.trajectory import FENCE_TOL, into_workspace
+    from core.robot import execute as ex
+
+    inside = _traj(lambda s: 0.01)
+    assert into_workspace(inside) is inside
+    for past, kept in ((0.0003, True), (FENCE_TOL * 0.99, True), (0.005, False)):
+        pos = inside.position.copy()
+        pos[:, 0] += (ex.WORKSPACE["x"][0] - past) - pos[:, 0].min()  # the nearest dips past
+        traj = Trajectory(inside.phase, pos, inside.quaternion, inside.gripper,
+                          inside.covariance, inside.duration)
+        assert ex.workspace_violation(traj.position) is not None
+        moved = into_workspace(traj)
+        assert (moved is not None) == kept, past
+        if kept:
+            assert ex.workspace_violation(moved.position) is None
+            assert np.abs(moved.position - pos).max() == pytest.approx(past, abs=1e-9)
+            assert np.array_equal(moved.quaternion, traj.quaternion)

@@ -27,8 +27,8 @@ from core.perception.types import Observation
 from core.tpkmp import Trajectory
 from core.tpkmp.poses import quat_exp, quat_log, quat_multiply
 
-__all__ = ["START_CERTAIN", "Execution", "bridge_loose", "leave_from", "plan_execution",
-           "skill_trajectory"]
+__all__ = ["FENCE_TOL", "START_CERTAIN", "Execution", "bridge_loose", "into_workspace",
+           "leave_from", "plan_execution", "skill_trajectory"]
 
 START_CERTAIN = 0.02
 """Position std (m, largest axis) of the fused prediction from which the demonstrations govern
@@ -256,7 +256,8 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     built from the observation), and for leaving the executor's workspace
     (:func:`core.robot.execute.outside_workspace`, which it would refuse). The first that is
     reached everywhere, with no joint pinned at a limit, no switch of inverse-kinematics branch
-    (:attr:`core.robot.plan.JointPlan.jumps`), inside the workspace and touching nothing, at the
+    (:attr:`core.robot.plan.JointPlan.jumps`), inside the workspace (up to :data:`FENCE_TOL`,
+    moved onto its wall by :func:`into_workspace`) and touching nothing, at the
     screen's samples and then at the full plan's (one per :data:`CHECK_STEP` of travel), runs;
     else the first plan that is clean but leaves the workspace (the executor refuses it before
     moving: a clear refusal, safer than a path that touches); else the one with the fewest
@@ -271,7 +272,6 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.clearance import PlanningScene
-    from core.robot.execute import outside_workspace
     from core.robot.plan import SAMPLES, plan_joints
     from core.tpkmp.poses import quat_to_matrix
 
@@ -307,8 +307,9 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
             if quick.feasible and not touching:  # confirmed on the full plan's samples
                 full = check(traj, full_samples(traj))
                 if full[0].feasible and not full[1]:
-                    if not outside_workspace(traj.position).any():
-                        return Execution(traj, frames, *full, len(choices))
+                    inside = into_workspace(traj)
+                    if inside is not None:
+                        return Execution(inside, frames, *full, len(choices))
                     clean_outside = clean_outside or Execution(traj, frames, *full, len(choices))
             cost = quick.cost() + touching * COLLISION_COST
             if best is None or cost < best[0] - 1e-9:
@@ -318,6 +319,37 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         _, traj, frames, full = best
         plan, touching = full or check(traj, full_samples(traj))
     return Execution(traj, frames, plan, touching, len(choices))
+
+
+FENCE_TOL = 0.002
+"""Largest excursion (m) past the workspace's box that the planner moves back onto its boundary
+(:func:`into_workspace`): :data:`core.robot.ik.POSITION_TOL`, within which a posture counts as
+reaching a pose, so the plan checked for the path holds for the moved one."""
+
+
+def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | None:
+    """``traj`` inside the executor's workspace, or None where it leaves it by more than ``tol``.
+
+    A path inside is returned as it is; one that crosses the box's walls by at most ``tol`` (m)
+    has those positions moved onto the wall. Why: the arm's reach near the base ends about where
+    the box's x = 0.15 m wall stands, so a reachable path that swings there can cross it by a
+    fraction of a millimetre, and the executor refused such plans whole (test run at `20babcf`:
+    seven trials, all 0.0-0.3 mm past the wall, otherwise clean). The reach sphere is not moved.
+    """
+    from core.robot.execute import WORKSPACE, outside_workspace
+
+    lo = np.array([WORKSPACE[a][0] for a in "xyz"])
+    hi = np.array([WORKSPACE[a][1] for a in "xyz"])
+    if not outside_workspace(traj.position).any():
+        return traj
+    past = np.maximum(lo - traj.position, traj.position - hi).max()
+    if past > tol:
+        return None
+    moved = np.clip(traj.position, lo, hi)
+    if outside_workspace(moved).any():
+        return None
+    return Trajectory(traj.phase, moved, traj.quaternion, traj.gripper, traj.covariance,
+                      traj.duration)
 
 
 COLLISION_COST = 7 * 2 * np.pi
