@@ -268,6 +268,9 @@ def test_a_path_a_fraction_of_a_millimetre_past_the_wall_is_moved_onto_it():
     by 0.3 mm runs along the wall instead of being refused; 5 mm past it stays refused."""
     from core.assistant.trajectory import FENCE_TOL, into_workspace
     from core.robot import execute as ex
+    from core.robot.ik import POSITION_TOL
+
+    assert FENCE_TOL == POSITION_TOL  # within the IK's tolerance the checked plan holds
 
     inside = _traj(lambda s: 0.01)
     assert into_workspace(inside) is inside

@@ -17,7 +17,7 @@ the prediction along a minimum-jerk path in the same phase window.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import product
 
 import numpy as np
@@ -340,16 +340,11 @@ def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | Non
 
     lo = np.array([WORKSPACE[a][0] for a in "xyz"])
     hi = np.array([WORKSPACE[a][1] for a in "xyz"])
-    if not outside_workspace(traj.position).any():
-        return traj
     past = np.maximum(lo - traj.position, traj.position - hi).max()
     if past > tol:
         return None
-    moved = np.clip(traj.position, lo, hi)
-    if outside_workspace(moved).any():
-        return None
-    return Trajectory(traj.phase, moved, traj.quaternion, traj.gripper, traj.covariance,
-                      traj.duration)
+    moved = traj if past <= 0 else replace(traj, position=np.clip(traj.position, lo, hi))
+    return None if outside_workspace(moved.position).any() else moved  # the reach sphere
 
 
 COLLISION_COST = 7 * 2 * np.pi
