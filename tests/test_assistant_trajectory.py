@@ -286,3 +286,64 @@ def test_a_path_a_fraction_of_a_millimetre_past_the_wall_is_moved_onto_it():
             assert ex.workspace_violation(moved.position) is None
             assert np.abs(moved.position - pos).max() == pytest.approx(past, abs=1e-9)
             assert np.array_equal(moved.quaternion, traj.quaternion)
+
+
+def _side_grasp(depth, n=120):
+    """A side grasp of an upright cracker box at (0.5, 0, 0.105), approached along world +y (the
+    hand turning square on the way in), the TCP ``depth`` (m) from the box's centre when the
+    gripper closes (half-way), then lifted."""
+    from core.objects import model_for
+    from core.perception.types import DetectedObject, Observation
+
+    box = np.array([0.5, 0.0, 0.105])
+    size = np.asarray(model_for("cracker_box").size)
+    obs = Observation([DetectedObject("cracker_box", box, [0, 0, 0, 1], size)])
+    a = np.array([0.0, 1.0, 0.0])
+    R = np.column_stack([[0.0, 0.0, -1.0], np.cross(a, [0.0, 0.0, -1.0]), a])
+    s = np.linspace(0.0, 1.0, n)
+    grasp = box + [0.0, -depth, 0.004]
+    pos = grasp - np.clip(0.5 - s, 0.0, None)[:, None] * 0.2 * a  # in along y, then still
+    pos[:, 2] += np.clip(s - 0.8, 0.0, None) * 0.5  # lifted at the end
+    turn = quat_exp(np.column_stack([np.zeros((n, 2)), 0.8 * np.clip(0.4 - s, 0.0, None)]))
+    quat = quat_multiply(turn, np.broadcast_to(rot_to_quat(R), (n, 4)))  # squares up on the way
+    grip = np.where(s < 0.5, 0.08, 0.0)
+    return obs, Trajectory(s, pos, quat, grip, np.zeros((n, 7, 7)), 12.0)
+
+
+def test_a_grasp_with_the_palm_on_the_box_is_moved_back_along_the_approach():
+    """The palm 0.3 mm off the box's end face (as in the pose suite's dev run, where the box
+    then turned 31 degrees in the hand): the path is moved back along the TCP's z axis by the
+    shortfall, every sample alike (the held box's path is unchanged); a grasp with room is
+    returned as it is; a far too deep one is moved back by :data:`BACK_OFF` only."""
+    from core.assistant.trajectory import BACK_OFF, PALM_GAP, palm_clear
+    from core.robot.clearance import HAND_MARGIN, PlanningScene
+    from core.robot.ik import solve_ik
+
+    assert PALM_GAP == HAND_MARGIN
+
+    # the palm meets the end face with the TCP 41 mm from the box's centre
+    for depth, case in ((0.0413, "short"), (0.050, "room"), (0.028, "deep")):
+        obs, traj = _side_grasp(depth)
+        with PlanningScene(obs) as scene:
+            out = palm_clear(traj, scene, HOME)
+            k = int(np.argmax(out.gripper < 0.04))
+            before = scene.palm_gap(solve_ik(traj.position[k],
+                                             quat_to_matrix(traj.quaternion[k])).q, "cracker_box")
+            after = scene.palm_gap(solve_ik(out.position[k],
+                                            quat_to_matrix(out.quaternion[k])).q, "cracker_box")
+        z = quat_to_matrix(traj.quaternion)[:, :, 2]
+        z[:k] = z[k]  # before the grasp along the grasp's approach axis
+        back = float(-(out.position - traj.position)[k] @ z[k])
+        np.testing.assert_allclose(out.position - traj.position, -back * z, atol=1e-12)
+        assert np.array_equal(out.quaternion, traj.quaternion)
+        if case == "room":
+            assert out is traj and before > PALM_GAP
+        elif case == "short":
+            assert 0.0 < before < 0.001 and 0.0 < back < BACK_OFF
+            assert after == pytest.approx(PALM_GAP, abs=5e-4)
+        else:
+            assert before < -0.005 and back == pytest.approx(BACK_OFF)
+    held = Trajectory(traj.phase, traj.position, traj.quaternion, np.zeros(len(traj.phase)),
+                      traj.covariance, traj.duration)
+    with PlanningScene(obs) as scene:  # it holds the box already: moving the hand moves it
+        assert palm_clear(held, scene, HOME) is held

@@ -246,11 +246,12 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
                    symmetric: bool = True, samples_per_second: float = 50.0) -> Execution:
     """The trajectory of ``skill`` to run in ``world`` now, with its postures.
 
-    With ``symmetric``, the equivalent frame sets of the bound symmetric objects
-    (:func:`core.assistant.frames.skill_frame_choices`, best guess first) are screened in turn,
-    each as demonstrated and then with the hand turned half a turn about its axis
-    (:func:`hand_turned`: the parallel gripper holds an object the same either way, but the
-    wrist and elbow change), for the arm's reach along the predicted path
+    Each prediction first has its grasp moved back until the palm clears what the fingers
+    close on (:func:`palm_clear`). With ``symmetric``, the equivalent frame sets of the bound
+    symmetric objects (:func:`core.assistant.frames.skill_frame_choices`, best guess first) are
+    screened in turn, each as demonstrated and then with the hand turned half a turn about its
+    axis (:func:`hand_turned`: the parallel gripper holds an object the same either way, but
+    the wrist and elbow change), for the arm's reach along the predicted path
     (:func:`core.robot.plan.plan_joints` at :data:`SCREEN_SAMPLES` samples) and for postures
     that put the arm or the hand into an object (:class:`core.robot.clearance.PlanningScene`,
     built from the observation), and for leaving the executor's workspace
@@ -299,7 +300,8 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         for lift, (c, frames), turned in product((None, over), enumerate(choices[:MAX_CHOICES]),
                                                  (False, True)):  # straight, else up and over
             if c not in predicted:
-                predicted[c] = bridge_loose(skill.model.predict(frames, np.linspace(0.0, 1.0, T)))
+                predicted[c] = palm_clear(bridge_loose(skill.model.predict(
+                    frames, np.linspace(0.0, 1.0, T))), scene, q0)
             traj = leave_from(hand_turned(predicted[c]) if turned else predicted[c], *start,
                               over=lift)
             quick, touching = check(traj, SCREEN_SAMPLES)
@@ -345,6 +347,65 @@ def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | Non
         return None
     moved = traj if past <= 0 else replace(traj, position=np.clip(traj.position, lo, hi))
     return None if outside_workspace(moved.position).any() else moved  # the reach sphere
+
+
+PALM_GAP = 0.003
+"""Clearance (m) the palm keeps from the object the fingers close on (:func:`palm_clear`): the
+planner's clearance of the hand from everything else, :data:`core.robot.clearance.HAND_MARGIN`
+(a literal, so this module does not import pybullet at start-up)."""
+BACK_OFF = 0.01
+"""Farthest (m) :func:`palm_clear` moves a grasp back along the hand's approach axis: about a
+person's overshoot (5-12 mm, :class:`core.robot.demonstrator.Habits`); a grasp deeper than that
+is another grasp, left as demonstrated. The fingers (about 5 cm of them in front of the palm)
+then still lie along the face they hold."""
+
+
+def palm_clear(traj: Trajectory, scene, q0: np.ndarray) -> Trajectory:
+    """``traj`` with its grasp moved back along the approach axis until the palm clears the
+    grasped object by :data:`PALM_GAP` (at most :data:`BACK_OFF`).
+
+    Why: the demonstrator's hand often stops a few millimetres deeper than intended (a
+    person's overshoot, pressing the hand home) and the prediction averages those grasps, so
+    the palm can end on the object. A palm pressed on the end of a side-held box drives it
+    round the fingers' closing axis as the box is tipped (the pose suite's dev run, base seed 3,
+    configuration 5: the palm at 0.3 mm from the box at the grasp, then 20-160 N on it through
+    the pour; the box turned 31 degrees in the hand and nothing poured). The fingers hold the
+    same anywhere along their pads, so from the grasp on every pose is moved by the same
+    distance along its own approach (TCP z) axis: the held object's path is unchanged, it is
+    only held nearer the fingertips. Before the grasp the path is moved along the grasp's
+    approach axis, so the hand comes in on the same line and stops short (moving those poses
+    along their own, still turning, axes swung a finger into the box's side on the way).
+
+    The gap is measured with the hand's body at the planned grasp (from 1 s before the gripper
+    first closes to 0.5 s after) against the object nearest the TCP where it closes
+    (:meth:`core.robot.clearance.PlanningScene.palm_gap`), where perception saw it. A path whose
+    gripper is closed from its start (it holds something already) is returned as it is.
+    """
+    from core.robot.ik import _STARTS, solve_ik
+    from core.tpkmp.poses import quat_to_matrix
+
+    closed = np.flatnonzero(traj.gripper < 0.04)
+    if not len(closed) or closed[0] == 0:  # no grasp, or it holds from the start: moving the
+        return traj  # hand would move what it holds
+    k = int(closed[0])
+    label = scene.grasp_target(traj.position[k])
+    if label is None:
+        return traj
+    rate = (len(traj.phase) - 1) / max(traj.duration, 1e-9)
+    window = range(max(0, k - int(rate)), min(len(traj.phase), k + int(0.5 * rate) + 1),
+                   max(1, int(rate / 10)))
+    R = quat_to_matrix(traj.quaternion)
+    q, gap = np.asarray(q0, float)[:7], np.inf
+    for i in window:
+        res = solve_ik(traj.position[i], R[i], starts=[q, *_STARTS], iterations=80)
+        if res.ok:
+            q = res.q
+            gap = min(gap, scene.palm_gap(q, label))
+    if not gap < PALM_GAP:
+        return traj
+    axis = R[:, :, 2].copy()  # in the hand's frame from the grasp on, the held object's path
+    axis[:k] = axis[k]  # unchanged; before it along the grasp's approach: the hand stops short
+    return replace(traj, position=traj.position - min(BACK_OFF, PALM_GAP - gap) * axis)
 
 
 COLLISION_COST = 7 * 2 * np.pi

@@ -115,6 +115,7 @@ class PlanningScene:
         -------
         ndarray of bool, shape (K,)
         """
+        self._reset()
         R = quat_to_matrix(np.asarray(quaternion, float))
         closed = np.asarray(gripper, float) < 0.04
         carried = list(self._carried(position, R, closed))
@@ -135,9 +136,30 @@ class PlanningScene:
                 near[lb][k] = True
         for lb, mask in near.items():  # the hand on what it grasps: only next to the hold
             hit |= mask & ~_attached(mask, np.array([x == lb for x, _ in carried]))
-        for lb, (pos, quat) in self.seen.items():  # back where perception saw them
-            p.resetBasePositionAndOrientation(self.objects[lb], pos, quat, physicsClientId=c)
+        self._reset()
         return hit
+
+    def grasp_target(self, position: np.ndarray) -> str | None:
+        """The object a gripper closing at ``position`` (3,) takes: the nearest one within
+        :data:`GRASP_REACH`, where perception saw it (None: nothing in reach)."""
+        return self._grasped(self.seen, np.asarray(position, float))
+
+    def palm_gap(self, q: np.ndarray, label: str, reach: float = 0.05) -> float:
+        """Distance (m, negative inside, at most ``reach``) from the hand's body (the palm, not
+        the fingers) to object ``label`` where perception saw it, the arm at posture ``q``
+        (7,)."""
+        c = self.client
+        for j in range(N_ARM):
+            p.resetJointState(self.arm, j, float(q[j]), physicsClientId=c)
+        pts = p.getClosestPoints(self.arm, self.objects[label], reach, linkIndexA=HAND_LINK,
+                                 physicsClientId=c)
+        return min((pt[8] for pt in pts), default=reach)
+
+    def _reset(self) -> None:
+        """Every object back where perception saw it."""
+        for lb, (pos, quat) in self.seen.items():
+            p.resetBasePositionAndOrientation(self.objects[lb], pos, quat,
+                                              physicsClientId=self.client)
 
     def _carried(self, position: np.ndarray, R: np.ndarray, closed: np.ndarray):
         """Per sample, the carried object's label and pose ``(position, quaternion)`` (or
