@@ -115,7 +115,6 @@ class PlanningScene:
         -------
         ndarray of bool, shape (K,)
         """
-        self._reset()
         R = quat_to_matrix(np.asarray(quaternion, float))
         closed = np.asarray(gripper, float) < 0.04
         carried = list(self._carried(position, R, closed))
