@@ -288,6 +288,41 @@ def test_a_path_a_fraction_of_a_millimetre_past_the_wall_is_moved_onto_it():
             assert np.array_equal(moved.quaternion, traj.quaternion)
 
 
+def test_the_fallback_plan_a_fraction_of_a_millimetre_past_the_wall_is_moved_onto_it(
+        monkeypatch):
+    """With no clean plan the executor runs the best one anyway: crossing the workspace's wall
+    by 0.3 mm it is moved onto the wall like a clean plan, not handed on to be refused whole;
+    5 mm past it is left as it is (and refused)."""
+    from core.assistant.trajectory import plan_execution
+    from core.evaluation.trials import perceive
+    from core.robot import execute as ex
+    from core.robot.clearance import PlanningScene
+    from core.robot.scenes import make_scene
+    from core.robot.world import World
+    from skill_library.library import SEEDS_DIR, load_skill_dir
+
+    skill = load_skill_dir(SEEDS_DIR / "pick_and_place")
+    bindings = {"object": "apple", "target": "plate"}
+    monkeypatch.setattr(PlanningScene, "collisions",  # every posture touches: nothing is clean
+                        lambda self, q, *rest: np.ones(len(q), bool))
+    with World(seed=21) as world:
+        world.load_scene(make_scene("pick_place", seed=21))
+        obs = perceive(world, "truth")
+        best = plan_execution(skill, obs, bindings, world)
+        assert best.touching and ex.workspace_violation(best.trajectory.position) is None
+        low = best.trajectory.position[:, 0].min()
+        monkeypatch.setitem(ex.WORKSPACE, "x", (low + 0.0003, ex.WORKSPACE["x"][1]))
+        moved = plan_execution(skill, obs, bindings, world)
+        assert ex.workspace_violation(moved.trajectory.position) is None
+        assert moved.trajectory.position[:, 0].min() == pytest.approx(low + 0.0003, abs=1e-9)
+        np.testing.assert_allclose(moved.trajectory.position, best.trajectory.position,
+                                   atol=0.0003 + 1e-9)
+        monkeypatch.setitem(ex.WORKSPACE, "x", (low + 0.005, ex.WORKSPACE["x"][1]))
+        far = plan_execution(skill, obs, bindings, world)
+        np.testing.assert_allclose(far.trajectory.position, best.trajectory.position)
+        assert ex.workspace_violation(far.trajectory.position) is not None
+
+
 def _side_grasp(depth, n=120):
     """A side grasp of an upright cracker box at (0.5, 0, 0.105), approached along world +y (the
     hand turning square on the way in), the TCP ``depth`` (m) from the box's centre when the

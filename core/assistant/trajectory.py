@@ -263,11 +263,13 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     else the first plan that is clean but leaves the workspace (the executor refuses it before
     moving: a clear refusal, safer than a path that touches); else the one with the fewest
     unreachable, switching or touching samples, then the fewest pinned, then the least joint
-    travel. Only when no choice clears the objects on the straight move from the start is each
-    tried again with the move going up and over them (:func:`leave_from` with
-    :func:`over_height`: the straight line from the home pose to a grasp beside a tall box can
-    cut the box's corner). A box turned so that
-    its demonstrated end would need the wrist past its limits is taken by its other end or with
+    travel, moved onto the workspace's wall as a clean plan is where it crosses it by at most
+    :data:`FENCE_TOL` (the executor runs this plan anyway; refusing it for a fraction of a
+    millimetre past the wall only gave the trial away). Only when no choice clears the objects
+    on the straight move from the start is each tried again with the move going up and over
+    them (:func:`leave_from` with :func:`over_height`: the straight line from the home pose to
+    a grasp beside a tall box can cut the box's corner). A box turned so that its demonstrated
+    end would need the wrist past its limits is taken by its other end or with
     the hand the other way up, a can on the far side is poured into from a side the arm
     reaches, as a person would.
     """
@@ -320,7 +322,7 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
             return clean_outside
         _, traj, frames, full = best
         plan, touching = full or check(traj, full_samples(traj))
-    return Execution(traj, frames, plan, touching, len(choices))
+    return Execution(into_workspace(traj) or traj, frames, plan, touching, len(choices))
 
 
 FENCE_TOL = 0.002
