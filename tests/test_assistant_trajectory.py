@@ -382,3 +382,95 @@ def test_a_grasp_with_the_palm_on_the_box_is_moved_back_along_the_approach():
                       traj.covariance, traj.duration)
     with PlanningScene(obs) as scene:  # it holds the box already: moving the hand moves it
         assert palm_clear(held, scene, HOME) is held
+
+
+def _pick_and_release(n=201):
+    """A side grasp at (0.5, 0, 0.11) approached along world +y with the hand level (its x axis
+    down, the fingers closing along world x), closed at s = 0.4, lifted 0.1 m, put back,
+    released at s = 0.8 and left back along -y."""
+    a = np.array([0.0, 1.0, 0.0])
+    R = np.column_stack([[0.0, 0.0, -1.0], np.cross(a, [0.0, 0.0, -1.0]), a])
+    s = np.linspace(0.0, 1.0, n)
+    grasp = np.array([0.5, 0.0, 0.11])
+    back = 0.75 * np.clip(0.4 - s, 0.0, None) + 1.5 * np.clip(s - 0.8, 0.0, None)
+    pos = grasp - back[:, None] * a  # 0.3 m away at the start and the end
+    pos[:, 2] += 0.1 * np.sin(np.pi * np.clip((s - 0.45) / 0.3, 0.0, 1.0))  # up and back down
+    quat = np.broadcast_to(rot_to_quat(R), (n, 4)).copy()
+    grip = np.where((s >= 0.4) & (s < 0.8), 0.0, 0.08)
+    return Trajectory(s, pos, quat, grip, np.zeros((n, 7, 7)), 20.0)
+
+
+def test_a_slanted_grasp_holds_the_same_and_comes_in_and_leaves_along_its_approach():
+    """Turned about the fingers' closing axis, the hold is the same (the TCP where it was, the
+    closing axis unchanged, the object turning with the hand exactly as before); before the
+    grasp and after the release every pose sees the grasp (release) point where it did in its
+    own axes, so the hand still heads along its approach; beyond the reach nothing changes."""
+    from core.assistant.trajectory import SLANT_REACH, slanted
+
+    traj = _pick_and_release()
+    out = slanted(traj, 0.6)
+    closed = np.flatnonzero(traj.gripper < 0.04)
+    k, r = closed[0], closed[-1]
+    R0, R1 = quat_to_matrix(traj.quaternion), quat_to_matrix(out.quaternion)
+    held = slice(k, r + 1)
+    np.testing.assert_allclose(out.position[held], traj.position[held], atol=1e-12)
+    np.testing.assert_allclose(R1[held, :, 1], R0[held, :, 1], atol=1e-12)  # closing axis
+    cos = np.einsum("ti,ti->t", R1[held, :, 2], R0[held, :, 2])
+    np.testing.assert_allclose(cos, np.cos(0.6), atol=1e-12)
+    turn0 = np.einsum("tij,kj->tik", R0[held], R0[k])  # the hand's (and object's) turn since
+    turn1 = np.einsum("tij,kj->tik", R1[held], R1[k])  # the grasp: the same
+    np.testing.assert_allclose(turn1, turn0, atol=1e-12)
+    assert R1[k, 2, 2] == pytest.approx(-np.sin(0.6))  # the approach tipped down, the wrist up
+    for part, pivot in ((slice(0, k), k), (slice(r + 1, None), r)):
+        seen0 = np.einsum("tji,tj->ti", R0[part], traj.position[pivot] - traj.position[part])
+        seen1 = np.einsum("tji,tj->ti", R1[part], out.position[pivot] - out.position[part])
+        np.testing.assert_allclose(seen1, seen0, atol=1e-12)
+        far = np.linalg.norm(traj.position[part] - traj.position[pivot], axis=1) > SLANT_REACH
+        assert far.any()
+        np.testing.assert_allclose(out.position[part][far], traj.position[part][far])
+        np.testing.assert_allclose(out.quaternion[part][far], traj.quaternion[part][far])
+    step = np.linalg.norm(np.diff(out.position, axis=0), axis=1)
+    assert step.max() < 1.5 * np.linalg.norm(np.diff(traj.position, axis=0), axis=1).max()
+    held_from_start = Trajectory(traj.phase, traj.position, traj.quaternion,
+                                 np.zeros_like(traj.gripper), traj.covariance, traj.duration)
+    assert slanted(held_from_start, 0.6) is None
+
+
+def test_the_slants_tip_the_approach_down():
+    from core.assistant.trajectory import SLANTS, slant_angles, slanted
+
+    traj = _pick_and_release()
+    k = int(np.argmax(traj.gripper < 0.04))
+    angles = slant_angles(traj)
+    assert sorted(np.abs(angles)) == sorted(SLANTS)
+    for angle in angles:  # the level approach (z = 0) comes down onto the grasp
+        z = quat_to_matrix(slanted(traj, angle).quaternion[k])[:, 2]
+        assert z[2] == pytest.approx(-np.sin(abs(angle)))
+    top = Trajectory(traj.phase, traj.position, np.broadcast_to(DOWN, traj.quaternion.shape),
+                     traj.gripper, traj.covariance, traj.duration)
+    assert slant_angles(top) == [SLANTS[0], -SLANTS[0]]  # pointing down: either way is a slant
+    assert slant_angles(_traj(lambda s: 0.01)) == []  # no grasp
+
+
+def test_a_box_whose_reachable_end_faces_a_can_is_taken_at_a_slant():
+    """The seed pour, the box far out at 23 degrees and the can beside its near end: every
+    demonstrated grasp puts the forearm over the can (or the wrist out of reach); the planner
+    takes the same hold with the hand coming down at a slant, and the plan is clean."""
+    from core.assistant.trajectory import plan_execution
+    from core.evaluation.trials import perceive
+    from core.robot.scenes import make_scene
+    from core.robot.world import World
+    from skill_library.library import SEEDS_DIR, load_skill_dir
+
+    skill = load_skill_dir(SEEDS_DIR / "pick_and_pour")
+    with World(seed=7) as world:
+        world.load_scene(make_scene("pick_pour", seed=7, source="cracker_box",
+                                    target="master_chef_can",
+                                    cracker_box=[0.6407, 0.1003, np.radians(23.1)],
+                                    master_chef_can=[0.3998, 0.3616, 0.0]))
+        obs = perceive(world, "truth")
+        ex = plan_execution(skill, obs, {"source": "cracker_box", "target": "master_chef_can"},
+                            world)
+    assert ex.plan.feasible and not ex.touching
+    k = int(np.argmax(ex.trajectory.gripper < 0.04))
+    assert quat_to_matrix(ex.trajectory.quaternion[k])[2, 2] < -0.4  # coming down onto it

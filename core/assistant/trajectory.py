@@ -25,7 +25,7 @@ import numpy as np
 from core.assistant.frames import skill_frames
 from core.perception.types import Observation
 from core.tpkmp import Trajectory
-from core.tpkmp.poses import quat_exp, quat_log, quat_multiply
+from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix
 
 __all__ = ["FENCE_TOL", "START_CERTAIN", "Execution", "bridge_loose", "into_workspace",
            "leave_from", "plan_execution", "skill_trajectory"]
@@ -268,15 +268,17 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     millimetre past the wall only gave the trial away). Only when no choice clears the objects
     on the straight move from the start is each tried again with the move going up and over
     them (:func:`leave_from` with :func:`over_height`: the straight line from the home pose to
-    a grasp beside a tall box can cut the box's corner). A box turned so that its demonstrated
-    end would need the wrist past its limits is taken by its other end or with
-    the hand the other way up, a can on the far side is poured into from a side the arm
-    reaches, as a person would.
+    a grasp beside a tall box can cut the box's corner). Only when none of those is clean
+    and inside is each choice's grasp tried at a slant (:func:`slanted`, the angles of
+    :func:`slant_angles`): the same hold with the hand coming down onto it, the wrist and
+    forearm higher. A box turned so that its demonstrated end would need the wrist past its
+    limits is taken by its other end or with the hand the other way up, a can on the far side
+    is poured into from a side the arm reaches, a box whose reachable end faces a can is taken
+    from above at a slant, as a person would.
     """
     from core.assistant.frames import skill_frame_choices
     from core.robot.clearance import PlanningScene
     from core.robot.plan import SAMPLES, plan_joints
-    from core.tpkmp.poses import quat_to_matrix
 
     choices = (skill_frame_choices(skill, observation, bindings) if symmetric
                else [skill_frames(skill, observation, bindings, symmetric=False)])
@@ -297,15 +299,35 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     best = None
     clean_outside = None  # the first clean plan that leaves the workspace, if no other is clean
     over = over_height(observation)
-    predicted: dict[int, Trajectory] = {}
+    bridged: dict[int, Trajectory] = {}
+    predicted: dict[tuple[int, float], Trajectory | None] = {}
+
+    def prediction(c: int, angle: float = 0.0) -> Trajectory | None:
+        """Choice ``c``'s path, its grasp slanted by ``angle``, the palm clear of the object."""
+        if c not in bridged:
+            bridged[c] = bridge_loose(skill.model.predict(choices[c], np.linspace(0.0, 1.0, T)))
+        if (c, angle) not in predicted:
+            path = slanted(bridged[c], angle) if angle else bridged[c]
+            predicted[c, angle] = None if path is None else palm_clear(path, scene, q0)
+        return predicted[c, angle]
+
+    def candidates():
+        """(path, frames) to screen: as demonstrated, straight from the start and then up and
+        over the objects; then, where none of those is clean, with the grasp slanted."""
+        for lift, c, turned in product((None, over), range(len(choices[:MAX_CHOICES])),
+                                       (False, True)):
+            path = prediction(c)
+            yield leave_from(hand_turned(path) if turned else path, *start, over=lift), c
+        for c in range(len(choices[:MAX_CHOICES])):
+            for angle in slant_angles(prediction(c)):
+                path = prediction(c, angle)
+                for turned in (False, True):
+                    if path is not None:
+                        yield leave_from(hand_turned(path) if turned else path, *start), c
+
     with PlanningScene(observation) as scene:
-        for lift, (c, frames), turned in product((None, over), enumerate(choices[:MAX_CHOICES]),
-                                                 (False, True)):  # straight, else up and over
-            if c not in predicted:
-                predicted[c] = palm_clear(bridge_loose(skill.model.predict(
-                    frames, np.linspace(0.0, 1.0, T))), scene, q0)
-            traj = leave_from(hand_turned(predicted[c]) if turned else predicted[c], *start,
-                              over=lift)
+        for traj, c in candidates():
+            frames = choices[c]
             quick, touching = check(traj, SCREEN_SAMPLES)
             full = None
             if quick.feasible and not touching:  # confirmed on the full plan's samples
@@ -384,7 +406,6 @@ def palm_clear(traj: Trajectory, scene, q0: np.ndarray) -> Trajectory:
     gripper is closed from its start (it holds something already) is returned as it is.
     """
     from core.robot.ik import _STARTS, solve_ik
-    from core.tpkmp.poses import quat_to_matrix
 
     closed = np.flatnonzero(traj.gripper < 0.04)
     if not len(closed) or closed[0] == 0:  # no grasp, or it holds from the start: moving the
@@ -408,6 +429,71 @@ def palm_clear(traj: Trajectory, scene, q0: np.ndarray) -> Trajectory:
     axis = R[:, :, 2].copy()  # in the hand's frame from the grasp on, the held object's path
     axis[:k] = axis[k]  # unchanged; before it along the grasp's approach: the hand stops short
     return replace(traj, position=traj.position - min(BACK_OFF, PALM_GAP - gap) * axis)
+
+
+SLANTS = (0.5, 0.8)
+"""Angles (rad, about 29 and 46 degrees) by which :func:`slanted` tips the approach when no
+grasp as demonstrated has a clean plan."""
+SLANT_REACH = 0.2
+"""Distance (m) from the grasp (and the release) within which the hand turns onto the slanted
+approach: the hand arrives slanted and leaves the same way."""
+
+
+def slanted(traj: Trajectory, angle: float, reach: float = SLANT_REACH) -> Trajectory | None:
+    """``traj`` grasping the same hold with the hand turned by ``angle`` (rad) about the
+    fingers' closing axis (the TCP's y axis), or None if it grasps nothing from open hands.
+
+    Why: the fingers press the object at the same two points whatever the turn about the line
+    through them, so a person who finds the demonstrated approach blocked (a forearm over a
+    can standing behind the box, a wrist past its limit) takes the same hold at a slant, the
+    hand coming down onto it. From the closing to the opening every pose turns about its own
+    y axis (the held object's path is unchanged); before the closing the path is turned about
+    the grasp's y axis through the TCP there, fully at the grasp and fading out by ``reach``
+    away from it (smoothstep in the distance), and after the opening likewise about the
+    release's, so the hand comes in and leaves along the slanted approach.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The predicted path (gripper below 0.04 m closed).
+    angle : float
+        Turn about the TCP's y axis (rad); see :func:`slant_angles` for its sign.
+    reach : float
+        Distance (m) over which the turn fades out before the grasp and after the release.
+    """
+    closed = traj.gripper < 0.04
+    if not closed.any() or closed[0]:
+        return None
+    k = int(np.argmax(closed))
+    opened = np.flatnonzero(~closed[k:])
+    r = k + int(opened[0]) - 1 if len(opened) else len(closed) - 1
+    R = quat_to_matrix(traj.quaternion)
+    pos, quat = traj.position.copy(), traj.quaternion.copy()
+    quat[k:r + 1] = quat_multiply(quat[k:r + 1], np.broadcast_to(
+        quat_exp(np.array([0.0, angle, 0.0])), (r + 1 - k, 4)))
+    for part, pivot in ((slice(0, k), k), (slice(r + 1, len(closed)), r)):
+        d = np.linalg.norm(pos[part] - pos[pivot], axis=1)
+        w = np.clip(1.0 - d / reach, 0.0, 1.0)
+        turn = quat_exp(np.outer(angle * w * w * (3.0 - 2.0 * w), R[pivot][:, 1]))
+        pos[part] = pos[pivot] + np.einsum("tij,tj->ti", quat_to_matrix(turn),
+                                           pos[part] - pos[pivot])
+        quat[part] = quat_multiply(turn, quat[part])
+    return replace(traj, position=pos, quaternion=quat)
+
+
+def slant_angles(traj: Trajectory) -> list[float]:
+    """The turns :func:`slanted` tries for ``traj``: each of :data:`SLANTS` with the sign that
+    tips the approach down (the wrist up, away from the table and from what stands around the
+    object), or both signs of the first where the grasp's
+    hand's x axis is near horizontal (the approach points down already, or the fingers close
+    up and down: either way is a slant); [] without a grasp."""
+    closed = traj.gripper < 0.04
+    if not closed.any() or closed[0]:
+        return []
+    x = quat_to_matrix(traj.quaternion[int(np.argmax(closed))])[:, 0]
+    if abs(x[2]) < 0.3:
+        return [SLANTS[0], -SLANTS[0]]
+    return [-float(np.sign(x[2])) * a for a in SLANTS]
 
 
 COLLISION_COST = 7 * 2 * np.pi
