@@ -192,7 +192,7 @@ def compose(parts: list[tuple[TPKMP, str]], names: list[str] | None = None,
     if len(names) != len(parts) or len(set(names)) != len(names):
         raise ValueError(f"names: need {len(parts)} distinct names, got {names}")
     hyper = dict(parts[0][0].hyper)
-    for own in ("governance", "arrangement", "coupling"):  # the source's own, for its frames
+    for own in ("governance", "arrangement", "coupling", "orientation_lever"):  # the source's own
         hyper.pop(own, None)
     hyper["composed_from"] = [
         {"frame": frame, "duration": float(model.duration)} for model, frame in parts

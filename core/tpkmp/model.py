@@ -57,6 +57,7 @@ DEFAULTS: dict = {
     "fusion_floor": [0.001, 0.02],
     "extrapolation": False,
     "coupling": False,
+    "orientation_lever": None,
 }
 """Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
 
@@ -105,6 +106,18 @@ learning leaves it off: on the evaluation it did not pay (dev 2-demonstration po
 it, 4/12 in an earlier run without; dev pose suite 73/90 against 75/90; test base seed 1's
 pose suite 15/30 against 23/30).
 
+``orientation_lever`` (m; None: off) adds ``v / L**2`` to a frame's orientation variances
+(each axis), ``v`` its mean position variance at that phase, when there are two or more frames:
+a frame that cannot place the hand to within ``sigma`` cannot be surer of the hand's turn than
+``sigma / L`` (a turn by ``theta`` moves what the hand holds, ``L`` away, by ``L theta``). From
+two demonstrations that did not vary an object's yaw, the frame that does not matter is as
+certain of the hand's turn as the one that does (both at the fusion floor) while it is 15-20 cm
+unsure of the hand's position; with the lever it yields the turn where it is loose, smoothly
+and in proportion, not through the coupling's thresholds (dev split, base seed 3, the
+2-demonstration pour: the grasp 21-174 degrees off the box's axis at eight layouts with the
+plain product, 0.6-1.3 degrees with ``L = 0.5``; with four demonstrations the prediction moves
+by at most 6 degrees, in the transit).
+
 ``gmr_spread`` adds the between-component spread to the GMR covariance (law of total
 covariance). Off by default: a broad component's linear regression extrapolated far from its
 centre has a wrong mean, and even at a small responsibility its spread term inflates the
@@ -123,6 +136,9 @@ def fusion_floor(hyper: dict, n_frames: int) -> np.ndarray:
         floor[np.arange(3, 6), np.arange(3, 6)] = rot_sd**2
     return floor
 
+
+_ROT_BLOCK = np.diag([0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0])
+"""The orientation block of a (7, 7) covariance, as a mask."""
 
 GOVERN_GAIN = 1.0e4
 """Variance factor by which a frame yields a block another frame governs (std x 100)."""
@@ -306,6 +322,7 @@ class TPKMP:
                     f"missing frame {name!r}: predict needs frames {self.frame_names}, "
                     f"got {sorted(frames)}"
                 )
+        lever = self.hyper.get("orientation_lever")
         stats = self.hyper.get("arrangement")
         alpha = inflation(stats, frames, self.frame_names) if stats else {}
         for name in self.frame_names:
@@ -315,6 +332,9 @@ class TPKMP:
                 grow = 1.0 + (a - 1.0) * looseness(cov)
                 cov = cov * grow[:, None, None]
             p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
+            if lever and len(self.frame_names) > 1:  # no surer of the turn than of the place
+                v = np.trace(c[:, :3, :3], axis1=1, axis2=2) / 3.0
+                c = c + (v / lever**2)[:, None, None] * _ROT_BLOCK
             out.append((p, q, g, c + floor))
         return out
 

@@ -132,6 +132,7 @@ HYPER_BOUNDS: dict[str, Any] = {
     "fusion_floor": (Bound(0.0, 1.0, unit="m"), Bound(0.0, 1.0, unit="rad")),
     "extrapolation": bool,
     "coupling": bool,
+    "orientation_lever": (None, Bound(0.01, 10.0, unit="m")),
 }
 """Bounds of the fit hyperparameters (``model.hyper`` and ``provenance.hyperparameters``);
 ``fusion_iterations`` is run at every prediction, the sizes at every retraining."""
@@ -334,6 +335,12 @@ def validate_hyper(data: Any, where: str, frame_names: list[str] | None = None) 
                                  "orientation std rad], each >= 0 and <= 1")
             for i, (v, b) in enumerate(zip(value, rule, strict=True)):
                 b.check(f"{field}[{i}]", v)
+        elif key == "orientation_lever":
+            if value is not None:
+                try:
+                    rule[1].check(field, value)
+                except FieldError as exc:
+                    raise FieldError(field, f"{exc.detail}, or null") from None
         elif key == "cov_scale":
             if not (value is None or (isinstance(value, str) and value == "auto")):
                 try:
