@@ -49,11 +49,18 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
-LEARN_HYPER = {"extrapolation": True}
+LEARN_HYPER = {"extrapolation": True, "displacement": True, "orientation_lever": 0.5}
 """What CLASP's learning sets beyond the TP-KMP defaults (:data:`core.tpkmp.model.DEFAULTS`):
-extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`). Not the orientation coupling
-(:mod:`core.tpkmp.coupling`): it mends the grasp yaw of two demonstrations that never turned
-the box, but the pose suite poured 15 of 30 on test base seed 1 with it, 23 of 30 without."""
+extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`) with its additive part (a loose
+frame no surer of the hand than how far the other frames moved from where the demonstrations
+put them, :func:`core.tpkmp.arrangement.displacement`), and the orientation lever (a frame
+no surer of the hand's turn than of its place, ``orientation_lever`` in
+:data:`~core.tpkmp.model.DEFAULTS`). Both matter most with two demonstrations: on the dev
+split's 2-demonstration pour the fused hand stood 15-42 mm off the can frame's pour and closed
+on the box 21-174 degrees off its axis; with them, within 1 mm and 1.3 degrees. Not the
+orientation coupling (:mod:`core.tpkmp.coupling`): measured again on dev at `7c845b9`, it
+mends the grasp yaw but turns the hand later and faster in the transit (dev pose base seed 4
+configuration 5: a branch switch and a tracking stop in every variant)."""
 
 
 def fit_model(recordings: list[Recording], schema: SkillSchema, convention: str = HELD_ANCHOR,

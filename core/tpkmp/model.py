@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.tpkmp.alignment import align_indices
-from core.tpkmp.arrangement import arrangement_stats, inflation, looseness
+from core.tpkmp.arrangement import arrangement_stats, displacement, inflation, looseness
 from core.tpkmp.coupling import GRID, coupling_scale
 from core.tpkmp.data import BLOCKS, Demonstration, Trajectory
 from core.tpkmp.fusion import fuse_poses, local_to_world
@@ -58,6 +58,7 @@ DEFAULTS: dict = {
     "extrapolation": False,
     "coupling": False,
     "orientation_lever": None,
+    "displacement": False,
 }
 """Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
 
@@ -106,6 +107,12 @@ learning leaves it off: on the evaluation it did not pay (dev 2-demonstration po
 it, 4/12 in an earlier run without; dev pose suite 73/90 against 75/90; test base seed 1's
 pose suite 15/30 against 23/30).
 
+``displacement`` (off by default; skills learned by CLASP turn it on) adds, beyond the
+demonstrated arrangement, the square of how far the other frames now stand from where the
+demonstrations put them to a frame's loose position variance
+(:func:`core.tpkmp.arrangement.displacement`): from two demonstrations the multiplicative
+inflation leaves a loose frame millimetres sure across the one direction they varied.
+
 ``orientation_lever`` (m; None: off) adds ``v / L**2`` to a frame's orientation variances
 (each axis), ``v`` its mean position variance at that phase, when there are two or more frames:
 a frame that cannot place the hand to within ``sigma`` cannot be surer of the hand's turn than
@@ -139,6 +146,8 @@ def fusion_floor(hyper: dict, n_frames: int) -> np.ndarray:
 
 _ROT_BLOCK = np.diag([0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0])
 """The orientation block of a (7, 7) covariance, as a mask."""
+_POS_BLOCK = np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+"""The position block of a (7, 7) covariance, as a mask."""
 
 GOVERN_GAIN = 1.0e4
 """Variance factor by which a frame yields a block another frame governs (std x 100)."""
@@ -325,12 +334,16 @@ class TPKMP:
         lever = self.hyper.get("orientation_lever")
         stats = self.hyper.get("arrangement")
         alpha = inflation(stats, frames, self.frame_names) if stats else {}
+        moved = (displacement(stats, frames, self.frame_names)
+                 if stats and self.hyper.get("displacement") else {})
         for name in self.frame_names:
             mean, cov = self.kmps[name].predict(phase)
             a = alpha.get(name, 1.0)
             if a > 1.0:  # beyond the demonstrated arrangement: the loose part grows
-                grow = 1.0 + (a - 1.0) * looseness(cov)
-                cov = cov * grow[:, None, None]
+                loose = looseness(cov)
+                cov = cov * (1.0 + (a - 1.0) * loose)[:, None, None]
+                if name in moved:  # and is no surer than how far the others moved
+                    cov = cov + (loose * moved[name] ** 2)[:, None, None] * _POS_BLOCK
             p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
             if lever and len(self.frame_names) > 1:  # no surer of the turn than of the place
                 v = np.trace(c[:, :3, :3], axis1=1, axis2=2) / 3.0

@@ -133,6 +133,7 @@ HYPER_BOUNDS: dict[str, Any] = {
     "extrapolation": bool,
     "coupling": bool,
     "orientation_lever": (None, Bound(0.01, 10.0, unit="m")),
+    "displacement": bool,
 }
 """Bounds of the fit hyperparameters (``model.hyper`` and ``provenance.hyperparameters``);
 ``fusion_iterations`` is run at every prediction, the sizes at every retraining."""
