@@ -77,3 +77,38 @@ def test_arrangement_and_looseness_by_hand():
     for k, sd in enumerate((LOOSE[0], np.sqrt(LOOSE[0] * LOOSE[1]), LOOSE[1] * 2)):
         cov[k, :3, :3] = np.eye(3) * sd**2
     assert looseness(cov) == pytest.approx([0.0, 0.5, 1.0])
+
+
+@pytest.mark.parametrize("seed", [3, 9])
+def test_from_two_demos_the_governing_frame_keeps_the_hand_where_the_other_moved_far(seed):
+    """Two demonstrations vary the arrangement along one direction only; the target moved 32 cm
+    across it leaves the object frame (loose at the place) a few millimetres sure there after
+    the multiplicative inflation, and the plain product is pulled off the frame that governs.
+    With the displacement term the hand stays on each governing frame's own prediction."""
+    from core.tpkmp.arrangement import displacement
+
+    demos = pick_place_demos(2, seed=seed)
+    plain = TPKMP.fit(demos, extrapolation=True)
+    moved = TPKMP.fit(demos, extrapolation=True, displacement=True)
+    obj, tgt = demos[0].frames["object"], demos[0].frames["target"]
+    frames = {"object": obj, "target": Frame(tgt.position + [-0.1, 0.3, 0.0], tgt.quaternion)}
+    d = displacement(moved.hyper["arrangement"], frames, moved.frame_names)
+    stood = np.asarray(moved.hyper["arrangement"]["object|target"]["mean"][:3])
+    now = obj.rotation.T @ (frames["target"].position - obj.position)
+    assert d["object"] == pytest.approx(np.linalg.norm(now - stood))  # the target, seen from
+    assert d["object"] > 0.25  # the object's frame, stands 25 cm or more from where it stood
+    phase = np.linspace(0.0, 1.0, 101)
+    worst = {}
+    for key, model in (("plain", plain), ("moved", moved)):
+        fused, local = model.predict(frames, phase).position, model.predict_locals(frames, phase)
+        worst[key] = 0.0
+        for name in model.frame_names:
+            mean, cov = local[name]
+            governs = np.trace(cov[:, :3, :3], axis1=1, axis2=2) / 3 < 0.005**2
+            off = np.linalg.norm(fused - mean[:, :3], axis=1)[governs]
+            worst[key] = max(worst[key], off.max(initial=0.0))
+    assert worst["plain"] > 0.0007
+    assert worst["moved"] < 0.0002
+    inside = {"object": obj, "target": tgt}  # within the demonstrated arrangement: unchanged
+    np.testing.assert_allclose(moved.predict(inside, phase).position,
+                               plain.predict(inside, phase).position)

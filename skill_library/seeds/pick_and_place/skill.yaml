@@ -53,6 +53,9 @@ model:
     fusion_iterations: 3
     fusion_floor: [0.001, 0.02]
     extrapolation: true
+    coupling: false
+    orientation_lever: 0.5
+    displacement: true
     arrangement:
       object|target:
         mean: [-0.38771546446782656, 0.018288860724508044, 0.023999940368642676, 0.1, 0.0]

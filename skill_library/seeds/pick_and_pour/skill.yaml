@@ -56,6 +56,9 @@ model:
     fusion_iterations: 3
     fusion_floor: [0.001, 0.02]
     extrapolation: true
+    coupling: false
+    orientation_lever: 0.5
+    displacement: true
     arrangement:
       source|target:
         mean: [-0.2310140865219602, 0.20278214704698322, 0.1279997292077041, 0.09686137866892724, 0.01160644691813171]
