@@ -27,8 +27,8 @@ from core.perception.types import Observation
 from core.tpkmp import Trajectory
 from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix
 
-__all__ = ["FENCE_TOL", "START_CERTAIN", "Execution", "bridge_loose", "into_workspace",
-           "leave_from", "plan_execution", "skill_trajectory"]
+__all__ = ["FENCE_TOL", "SLANTS", "START_CERTAIN", "Execution", "bridge_loose", "into_workspace",
+           "leave_from", "plan_execution", "skill_trajectory", "slant_angles", "slanted"]
 
 START_CERTAIN = 0.02
 """Position std (m, largest axis) of the fused prediction from which the demonstrations govern
@@ -312,8 +312,9 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         return predicted[c, angle]
 
     def candidates():
-        """(path, frames) to screen: as demonstrated, straight from the start and then up and
-        over the objects; then, where none of those is clean, with the grasp slanted."""
+        """(path, choice index) to screen: as demonstrated, straight from the start and then up
+        and over the objects; then (reached only while none of those is clean) each choice
+        with its grasp slanted."""
         for lift, c, turned in product((None, over), range(len(choices[:MAX_CHOICES])),
                                        (False, True)):
             path = prediction(c)
@@ -321,9 +322,8 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         for c in range(len(choices[:MAX_CHOICES])):
             for angle in slant_angles(prediction(c)):
                 path = prediction(c, angle)
-                for turned in (False, True):
-                    if path is not None:
-                        yield leave_from(hand_turned(path) if turned else path, *start), c
+                for turned in (False, True) if path is not None else ():
+                    yield leave_from(hand_turned(path) if turned else path, *start), c
 
     with PlanningScene(observation) as scene:
         for traj, c in candidates():
@@ -484,9 +484,9 @@ def slanted(traj: Trajectory, angle: float, reach: float = SLANT_REACH) -> Traje
 def slant_angles(traj: Trajectory) -> list[float]:
     """The turns :func:`slanted` tries for ``traj``: each of :data:`SLANTS` with the sign that
     tips the approach down (the wrist up, away from the table and from what stands around the
-    object), or both signs of the first where the grasp's
-    hand's x axis is near horizontal (the approach points down already, or the fingers close
-    up and down: either way is a slant); [] without a grasp."""
+    object), or both signs of the first where the hand's x axis at the grasp is near horizontal
+    (the approach points down already, or the fingers close up and down: either way is a
+    slant); [] without a grasp."""
     closed = traj.gripper < 0.04
     if not closed.any() or closed[0]:
         return []
