@@ -25,6 +25,12 @@ def test_workspace_violation_is_refused_before_moving():
     # a sample just behind the boundary says by how much (it printed as "x = 0.150 m outside")
     bad = ex.workspace_violation(np.array([[0.1496, 0.0, 0.3]]))
     assert "x = 0.1496 m, 0.4 mm outside [0.15, 0.85]" in bad
+    # a path that crosses the wall says how deep it goes, not where it first crossed
+    # (the first of these samples is 0.4 mm out, the path 68 mm: read as 0.4 mm, it was not)
+    path = np.array([[0.30, 0.0, 0.3], [0.1496, 0.0, 0.3], [0.082, 0.0, 0.3], [0.14, 0.0, 0.3]])
+    assert ex.workspace_violation(path) == (
+        "sample 2 leaves the workspace: x = 0.0820 m, 68.0 mm outside [0.15, 0.85] "
+        "(3 samples outside from sample 1)")
     # and so does the reach (it printed "0.861 m from the shoulder > 0.86")
     far = np.array([[0.84, 0.0, 0.333 + np.sqrt(0.8611**2 - 0.84**2)]])
     assert ex.workspace_violation(far) == (

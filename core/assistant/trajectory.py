@@ -264,8 +264,8 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     moving: a clear refusal, safer than a path that touches); else the one with the fewest
     unreachable, switching or touching samples, then the fewest pinned, then the least joint
     travel, moved onto the workspace's wall as a clean plan is where it crosses it by at most
-    :data:`FENCE_TOL` (the executor runs this plan anyway; refusing it for a fraction of a
-    millimetre past the wall only gave the trial away). Only when no choice clears the objects
+    :data:`FENCE_TOL` (the executor runs this plan anyway; refusing it for a millimetre past
+    the wall would only give the trial away). Only when no choice clears the objects
     on the straight move from the start is each tried again with the move going up and over
     them (:func:`leave_from` with :func:`over_height`: the straight line from the home pose to
     a grasp beside a tall box can cut the box's corner). Only when none of those is clean
@@ -359,8 +359,10 @@ def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | Non
     A path inside is returned as it is; one that crosses the box's walls by at most ``tol`` (m)
     has those positions moved onto the wall. Why: the arm's reach near the base ends about where
     the box's x = 0.15 m wall stands, so a reachable path that swings there can cross it by a
-    fraction of a millimetre, and the executor refused such plans whole (test run at `20babcf`:
-    seven trials, all 0.0-0.3 mm past the wall, otherwise clean). The reach sphere is not moved.
+    fraction of a millimetre, and the executor refuses such plans whole. (The refusals that
+    prompted it, seven in the test run at `20babcf`, read 0.0-0.3 mm past the wall, but the
+    message then gave the first sample across it, not the deepest: a dev refusal that read
+    0.5 mm went 68 mm past. The message now gives the deepest.) The reach sphere is not moved.
     """
     from core.robot.execute import WORKSPACE, outside_workspace
 

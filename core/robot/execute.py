@@ -109,12 +109,13 @@ def workspace_violation(position: np.ndarray) -> str | None:
     pos = np.asarray(position, dtype=float).reshape(-1, 3)
     for k, axis in enumerate("xyz"):
         lo, hi = WORKSPACE[axis]
-        bad = np.flatnonzero((pos[:, k] < lo) | (pos[:, k] > hi))
-        if bad.size:
-            i = int(bad[0])
-            off = max(lo - pos[i, k], pos[i, k] - hi)
+        past = np.maximum(lo - pos[:, k], pos[:, k] - hi)
+        bad = np.flatnonzero(past > 0)
+        if bad.size:  # the deepest sample: the first one can be a fraction of a millimetre out
+            i = int(np.argmax(past))
             return (f"sample {i} leaves the workspace: {axis} = {pos[i, k]:.4f} m, "
-                    f"{off * 1000:.1f} mm outside [{lo:.2f}, {hi:.2f}]")
+                    f"{past[i] * 1000:.1f} mm outside [{lo:.2f}, {hi:.2f}] ({bad.size} samples "
+                    f"outside from sample {int(bad[0])})")
     reach = np.linalg.norm(pos - SHOULDER, axis=1)
     if reach.max() > WORKSPACE["reach"]:
         i = int(np.argmax(reach))
