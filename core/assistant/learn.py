@@ -57,7 +57,8 @@ put them, :func:`core.tpkmp.arrangement.displacement`), and the orientation leve
 no surer of the hand's turn than of its place, ``orientation_lever`` in
 :data:`~core.tpkmp.model.DEFAULTS`). Both matter most with two demonstrations: on the dev
 split's 2-demonstration pour the fused hand stood 15-42 mm off the can frame's pour and closed
-on the box 21-174 degrees off its axis; with them, within 1 mm and 1.3 degrees. Not the
+on the box 21-174 degrees off its axis; with them, within 1 mm and 1.3 degrees (dev
+2-demonstration pours 18/24 against 10/24, base seeds 3-5; test 7/15 against 5/15). Not the
 orientation coupling (:mod:`core.tpkmp.coupling`): measured again on dev at `7c845b9`, it
 mends the grasp yaw but turns the hand later and faster in the transit (dev pose base seed 4
 configuration 5: a branch switch and a tracking stop in every variant)."""
