@@ -69,19 +69,23 @@ def arrangement_stats(frames: list[dict[str, Frame]], names: list[str]) -> dict:
     return out
 
 
+def _deviations(stats: dict, frames: dict[str, Frame], names: list[str], p: str):
+    """For each other frame ``q`` with stored statistics, ``(r - mean, entry)``: how its
+    arrangement (5,) in frame ``p`` now differs from the demonstrated mean, and the entry."""
+    for q in names:
+        entry = stats.get(f"{p}|{q}")
+        if q != p and entry is not None:
+            now = relative_arrangement(frames[p], frames[q])
+            yield now - np.asarray(entry["mean"], float), entry
+
+
 def inflation(stats: dict, frames: dict[str, Frame], names: list[str]) -> dict[str, float]:
     """``alpha_p`` per frame for the current frames (1 inside the demonstrated arrangement)."""
     out = {}
     for p in names:
-        worst = 0.0
-        for q in names:
-            entry = stats.get(f"{p}|{q}")
-            if p == q or entry is None:
-                continue
-            d = relative_arrangement(frames[p], frames[q]) - np.asarray(entry["mean"], float)
-            d2 = float(d @ np.linalg.solve(np.asarray(entry["cov"], float), d))
-            worst = max(worst, d2)
-        out[p] = max(1.0, worst / _DIM)
+        d2 = [float(d @ np.linalg.solve(np.asarray(entry["cov"], float), d))
+              for d, entry in _deviations(stats, frames, names, p)]
+        out[p] = max(1.0, max(d2, default=0.0) / _DIM)
     return out
 
 
@@ -99,17 +103,9 @@ def displacement(stats: dict, frames: dict[str, Frame], names: list[str]) -> dic
     degrees the fused hand stood 15-42 mm from the can frame's own prediction, pulled by the box
     frame's; with the term, within 1 mm (with five demonstrations: 0-8 mm, then within 1 mm).
     """
-    out = {}
-    for p in names:
-        worst = 0.0
-        for q in names:
-            entry = stats.get(f"{p}|{q}")
-            if p == q or entry is None:
-                continue
-            d = relative_arrangement(frames[p], frames[q])[:3] - np.asarray(entry["mean"][:3])
-            worst = max(worst, float(np.linalg.norm(d)))
-        out[p] = worst
-    return out
+    return {p: max((float(np.linalg.norm(d[:3])) for d, _ in _deviations(stats, frames, names, p)),
+                   default=0.0)
+            for p in names}
 
 
 def looseness(local_cov: np.ndarray) -> np.ndarray:
