@@ -315,11 +315,11 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         """(path, choice index) to screen: as demonstrated, straight from the start and then up
         and over the objects; then (reached only while none of those is clean) each choice
         with its grasp slanted."""
-        for lift, c, turned in product((None, over), range(len(choices[:MAX_CHOICES])),
-                                       (False, True)):
+        screened = range(min(len(choices), MAX_CHOICES))
+        for lift, c, turned in product((None, over), screened, (False, True)):
             path = prediction(c)
             yield leave_from(hand_turned(path) if turned else path, *start, over=lift), c
-        for c in range(len(choices[:MAX_CHOICES])):
+        for c in screened:
             for angle in slant_angles(prediction(c)):
                 path = prediction(c, angle)
                 for turned in (False, True) if path is not None else ():
@@ -375,6 +375,13 @@ def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | Non
     return None if outside_workspace(moved.position).any() else moved  # the reach sphere
 
 
+def _first_closing(traj: Trajectory) -> int | None:
+    """The sample at which the gripper first closes from open, or None: no grasp, or it holds
+    something from the start (moving the hand would move what it holds)."""
+    closed = traj.gripper < 0.04
+    return None if not closed.any() or closed[0] else int(np.argmax(closed))
+
+
 PALM_GAP = 0.003
 """Clearance (m) the palm keeps from the object the fingers close on (:func:`palm_clear`): the
 planner's clearance of the hand from everything else, :data:`core.robot.clearance.HAND_MARGIN`
@@ -409,11 +416,8 @@ def palm_clear(traj: Trajectory, scene, q0: np.ndarray) -> Trajectory:
     """
     from core.robot.ik import _STARTS, solve_ik
 
-    closed = np.flatnonzero(traj.gripper < 0.04)
-    if not len(closed) or closed[0] == 0:  # no grasp, or it holds from the start: moving the
-        return traj  # hand would move what it holds
-    k = int(closed[0])
-    label = scene.grasp_target(traj.position[k])
+    k = _first_closing(traj)
+    label = None if k is None else scene.grasp_target(traj.position[k])
     if label is None:
         return traj
     rate = (len(traj.phase) - 1) / max(traj.duration, 1e-9)
@@ -463,10 +467,10 @@ def slanted(traj: Trajectory, angle: float, reach: float = SLANT_REACH) -> Traje
     reach : float
         Distance (m) over which the turn fades out before the grasp and after the release.
     """
-    closed = traj.gripper < 0.04
-    if not closed.any() or closed[0]:
+    k = _first_closing(traj)
+    if k is None:
         return None
-    k = int(np.argmax(closed))
+    closed = traj.gripper < 0.04
     opened = np.flatnonzero(~closed[k:])
     r = k + int(opened[0]) - 1 if len(opened) else len(closed) - 1
     R = quat_to_matrix(traj.quaternion)
@@ -489,10 +493,10 @@ def slant_angles(traj: Trajectory) -> list[float]:
     object), or both signs of the first where the hand's x axis at the grasp is near horizontal
     (the approach points down already, or the fingers close up and down: either way is a
     slant); [] without a grasp."""
-    closed = traj.gripper < 0.04
-    if not closed.any() or closed[0]:
+    k = _first_closing(traj)
+    if k is None:
         return []
-    x = quat_to_matrix(traj.quaternion[int(np.argmax(closed))])[:, 0]
+    x = quat_to_matrix(traj.quaternion[k])[:, 0]
     if abs(x[2]) < 0.3:
         return [SLANTS[0], -SLANTS[0]]
     return [-float(np.sign(x[2])) * a for a in SLANTS]
