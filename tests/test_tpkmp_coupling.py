@@ -1,4 +1,6 @@
-"""The orientation follows the frame that governs the position (core.tpkmp.coupling)."""
+"""The orientation follows the frame that governs the position: the coupling
+(core.tpkmp.coupling) and the orientation lever (``orientation_lever``, a frame no surer of the
+hand's turn than of its place)."""
 
 import numpy as np
 import pytest
@@ -9,6 +11,8 @@ from core.tpkmp.coupling import GAIN, coupling_scale, coupling_weights
 from core.tpkmp.model import DEFAULTS
 from core.tpkmp.serial import HYPER_BOUNDS, validate_hyper
 from core.tpkmp.synthetic import pick_place_demos
+
+LEVER = 0.5
 
 
 def _cov(pos_sd: float, rot_sd: float) -> np.ndarray:
@@ -88,10 +92,11 @@ def test_grasp_turns_with_the_object_when_the_demos_never_turned_it():
     assert np.abs(p_plain - p_coupled).max() < 1e-3
 
 
-def test_place_keeps_the_orientation_of_the_frame_sure_of_it():
+@pytest.mark.parametrize("hyper", [{"coupling": True}, {"orientation_lever": LEVER}])
+def test_place_keeps_the_orientation_of_the_frame_sure_of_it(hyper):
     demos = pick_place_demos(4, seed=5)
     plain = TPKMP.fit(demos)
-    coupled = TPKMP.fit(demos, coupling=True)
+    coupled = TPKMP.fit(demos, **hyper)
     frames = {"object": Frame([0.45, -0.25, 0.02], [0, 0, np.sin(0.4), np.cos(0.4)]),
               "target": Frame([0.55, 0.3, 0.02], [0, 0, np.sin(-0.3), np.cos(-0.3)])}
     phase = np.linspace(0.0, 1.0, 101)
@@ -106,6 +111,41 @@ def test_place_keeps_the_orientation_of_the_frame_sure_of_it():
     assert turn[governed].max() < 1.0
     # in between, the geometric hand-over keeps the turn within 12 degrees of the plain product's
     assert turn.max() < 12.0
+
+
+def test_with_the_lever_the_grasp_turns_with_the_object_the_demos_never_turned():
+    """Both frames at the fusion floor on the grasp's turn; the target's frame, 10 cm or more
+    unsure of where the hand is, yields the turn with the lever, and where the hand goes does
+    not change."""
+    demos = _demos_that_never_turn()
+    plain = TPKMP.fit(demos)
+    lever = TPKMP.fit(demos, orientation_lever=LEVER)
+    frames = _turned_frames(demos)
+    grasp = np.array([0.47, 0.5])  # the hand at the object, the gripper closing
+    yaw = 0.3 + np.radians(40.0)
+    off_plain = [_angle(_yaw(q), yaw) for q in plain.predict(frames, grasp).quaternion]
+    off_lever = [_angle(_yaw(q), yaw) for q in lever.predict(frames, grasp).quaternion]
+    assert min(off_plain) > np.radians(5)
+    assert max(off_lever) < np.radians(2)
+    p_plain, p_lever = plain.predict(frames, grasp).position, lever.predict(frames, grasp).position
+    assert np.abs(p_plain - p_lever).max() < 1e-3
+
+
+def test_the_lever_leaves_a_single_frame_and_a_composition_alone_and_is_bounded():
+    demos = pick_place_demos(3, seed=1)
+    one = [d.__class__(d.time, d.position, d.quaternion, d.gripper,
+                       {"object": d.frames["object"]}) for d in demos]
+    a, b = TPKMP.fit(one), TPKMP.fit(one, orientation_lever=LEVER)
+    frames = {"object": demos[0].frames["object"]}
+    np.testing.assert_allclose(a.predict(frames, 50).quaternion, b.predict(frames, 50).quaternion)
+    composed = compose([(TPKMP.fit(demos, orientation_lever=LEVER), "object"),
+                        (TPKMP.fit(pick_place_demos(3, seed=2)), "target")])
+    assert "orientation_lever" not in composed.hyper  # governance decides there
+    validate_hyper({"orientation_lever": None}, "model.hyper")
+    validate_hyper({"orientation_lever": 0.5}, "model.hyper")
+    for bad in (0.0, -1.0, "0.5", True):
+        with pytest.raises(ValueError, match="orientation_lever"):
+            validate_hyper({"orientation_lever": bad}, "model.hyper")
 
 
 def test_composition_drops_the_parts_coupling():
