@@ -112,3 +112,57 @@ def test_from_two_demos_the_governing_frame_keeps_the_hand_where_the_other_moved
     inside = {"object": obj, "target": tgt}  # within the demonstrated arrangement: unchanged
     np.testing.assert_allclose(moved.predict(inside, phase).position,
                                plain.predict(inside, phase).position)
+
+
+def test_remoteness_by_hand():
+    from core.tpkmp.arrangement import remoteness
+
+    near = np.array([[0.04, 0.0, 0.0], [0.4, 0.0, 0.0], [0.1, 0.0, 0.0], [0.1, 0.0, 0.0]])
+    far = np.array([[0.0, 0.6, 0.0], [0.0, 0.1, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.3]])
+    mu = remoteness({"a": near, "b": far}, 4.0)
+    assert mu["a"] == pytest.approx([0.0, 1.0, 0.0, 0.0])  # nearest, 4x, as near, nearest
+    # 15x (clipped), nearest, as near, 3x: log2(2 * 3 / 4) = 0.585
+    assert mu["b"] == pytest.approx([1.0, 0.0, 0.0, np.log2(1.5)])
+
+
+def test_from_two_alike_arrangements_the_far_frame_does_not_move_the_grasp():
+    """Two demonstrations that put the target in about the same place relative to the object
+    leave the target frame as sure of the grasp as the object frame (both a few millimetres),
+    so it is not loose and the displacement term does not touch it: with the target moved
+    30 cm the plain product closed the fingers 5 cm off the object. The target stands 40 cm
+    from the hand at the grasp, the object 0: with ``remoteness`` the grasp is the object
+    frame's; inside the demonstrated arrangement nothing changes."""
+    demos = pick_place_demos(2, seed=9, spread=0.01)
+    plain = TPKMP.fit(demos, extrapolation=True, displacement=True)
+    remote = TPKMP.fit(demos, extrapolation=True, displacement=True, remoteness=4.0)
+    obj, tgt = demos[0].frames["object"], demos[0].frames["target"]
+    phase = np.linspace(0.0, 1.0, 201)
+    for shift in ([-0.1, 0.3, 0.0], [0.25, 0.0, 0.0]):
+        frames = {"object": obj, "target": Frame(tgt.position + shift, tgt.quaternion)}
+        err = {}
+        for key, model in (("plain", plain), ("remote", remote)):
+            fused, local = model.predict(frames, phase), model.predict_locals(frames, phase)
+            k = int(np.argmax(fused.gripper < 0.04))  # the fingers close
+            err[key] = np.linalg.norm(fused.position[k] - local["object"][0][k, :3])
+            sd = np.sqrt(np.diag(local["target"][1][k, :3, :3]).mean())
+            assert (sd < 0.01) == (key == "plain")  # the target frame "certain" at the grasp
+        assert err["plain"] > 0.04
+        assert err["remote"] < 0.0002
+    inside = {"object": obj, "target": tgt}
+    np.testing.assert_allclose(remote.predict(inside, phase).position,
+                               plain.predict(inside, phase).position)
+
+
+def test_remoteness_is_dropped_by_a_composition_and_is_bounded():
+    from core.tpkmp.composition import compose
+    from core.tpkmp.serial import validate_hyper
+
+    composed = compose([(TPKMP.fit(pick_place_demos(3, seed=1), extrapolation=True,
+                                   displacement=True, remoteness=4.0), "object"),
+                        (TPKMP.fit(pick_place_demos(3, seed=2)), "target")])
+    assert "remoteness" not in composed.hyper  # governance decides there
+    for ok in (None, 3.0):
+        validate_hyper({"remoteness": ok}, "model.hyper")
+    for bad in (1.0, 0.5, -3.0, "3", True):
+        with pytest.raises(ValueError, match="remoteness"):
+            validate_hyper({"remoteness": bad}, "model.hyper")

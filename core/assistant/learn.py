@@ -49,16 +49,22 @@ def unique_name(library: SkillLibrary, name: str) -> str:
     return f"{name}_{k}"
 
 
-LEARN_HYPER = {"extrapolation": True, "displacement": True, "orientation_lever": 0.5}
+LEARN_HYPER = {"extrapolation": True, "displacement": True, "orientation_lever": 0.5,
+               "remoteness": 4.0}
 """What CLASP's learning sets beyond the TP-KMP defaults (:data:`core.tpkmp.model.DEFAULTS`):
 extrapolation-aware fusion (:mod:`core.tpkmp.arrangement`) with its additive part (a loose
 frame no surer of the hand than how far the other frames moved from where the demonstrations
 put them, :func:`core.tpkmp.arrangement.displacement`), and the orientation lever (a frame
 no surer of the hand's turn than of its place, ``orientation_lever`` in
-:data:`~core.tpkmp.model.DEFAULTS`). Both matter most with two demonstrations: on the dev
+:data:`~core.tpkmp.model.DEFAULTS`), and remoteness (a frame far from the hand, against
+the nearest one, counts as loose for the additive part: ``remoteness`` there). They matter
+most with two demonstrations: on the dev
 split's 2-demonstration pour the fused hand stood 15-42 mm off the can frame's pour and closed
 on the box 21-174 degrees off its axis; with them, within 1 mm and 1.3 degrees (dev
-2-demonstration pours 18/24 against 10/24, base seeds 3-5; test 7/15 against 5/15). Not the
+2-demonstration pours 18/24 against 10/24, base seeds 3-5; test 7/15 against 5/15). Where the
+two demonstrations put the can in about the same place relative to the box, the can frame was
+as sure of the grasp as the box frame and the fingers closed 2-22 cm from the box frame's grasp
+(dev base seed 5, seven of eight layouts); with remoteness, within 1 mm. Not the
 orientation coupling (:mod:`core.tpkmp.coupling`): measured again on dev at `7c845b9`, it
 mends the grasp yaw but turns the hand later and faster in the transit (dev pose base seed 4
 configuration 5: a branch switch and a tracking stop in every variant)."""

@@ -15,9 +15,11 @@ they cannot know. For each ordered pair of frames ``(p, q)`` the fit stores how 
 covariance regularised by :data:`SPREAD_FLOOR`. At prediction the current arrangement's squared
 Mahalanobis distance, per dimension, gives ``alpha_p = max(1, max_q d2_pq / 5)``. Frame ``p``'s
 covariance at phase ``s`` is scaled by ``1 + (alpha_p - 1) lambda_p(s)``, where the looseness
-``lambda_p(s) = 1 - v_min / v(s)`` compares its mean position variance with the smallest it ever
-has: where ``p`` is as certain as it gets (it governs), nothing changes; where it is loose
-because the other frames moved, its spread grows with how far they are now. Two loose frames in
+``lambda_p(s)`` (:func:`looseness`) rises from 0 to 1 as its position std goes from 1 to 3 cm:
+where ``p`` is certain (it governs), nothing changes; where it is loose because the other frames
+moved, its spread grows with how far they are now. :func:`displacement` adds an absolute term
+for what two demonstrations cannot show, and :func:`remoteness` lets a frame far from the hand
+count as loose where the demonstrations did not vary enough to tell. Two loose frames in
 transit grow alike, so their blend is unchanged. Inside the demonstrated arrangement
 (``d2 <= 5``) the prediction is the plain product of Gaussians.
 """
@@ -30,7 +32,7 @@ from core.tpkmp.data import BLOCKS
 from core.tpkmp.poses import Frame
 
 __all__ = ["LOOSE", "SPREAD_FLOOR", "YAW_LENGTH", "arrangement_stats", "displacement", "inflation",
-           "looseness", "relative_arrangement"]
+           "looseness", "remoteness", "relative_arrangement"]
 
 YAW_LENGTH = 0.1
 """Metres per radian of relative yaw in the arrangement vector (a quarter turn ~ 16 cm)."""
@@ -115,3 +117,28 @@ def looseness(local_cov: np.ndarray) -> np.ndarray:
     sd = np.sqrt(np.maximum(np.diagonal(local_cov, axis1=1, axis2=2)[:, pos].mean(axis=1), 1e-18))
     lo, hi = np.log(LOOSE[0]), np.log(LOOSE[1])
     return np.clip((np.log(sd) - lo) / (hi - lo), 0.0, 1.0)
+
+
+def remoteness(local_means: dict[str, np.ndarray], ratio: float) -> dict[str, np.ndarray]:
+    """``mu_p(s)`` in [0, 1] (T,) per frame: 0 up to half ``ratio`` times as far from the hand as
+    the nearest frame, 1 from ``ratio`` times, log-linear between.
+
+    ``r_p(s)`` is the norm of the hand's demonstrated position in ``p``'s axes (the local mean's
+    position, ``local_means[p]`` of shape (T, >= 3)) and ``r_min(s)`` the smallest over the
+    frames; ``mu_p = clip(log2(2 r_p / (ratio r_min)), 0, 1)``.
+
+    Why: the looseness only sees what the demonstrations varied. When two of them put the can
+    in about the same place relative to the box, the can frame is as sure of the grasp as the
+    box frame (dev split, base seed 5, the 2-demonstration pour: 4-7 mm at the grasp), though
+    it knows the grasp only through where the box stood. Fingers close on the object at hand,
+    not on one 40 cm away; a frame that is remote at a phase holds the hand's place there
+    through the arrangement, so when the arrangement has moved it is no surer than how far
+    (:func:`displacement`, applied with ``max(lambda, mu)``). Frames at comparable distances
+    (the pour: the hand above the can is about as far from the can's origin as from where the
+    box stood) are left to the looseness; a ramp from 1x would give the can frame a share of
+    the box's displacement there and throw the pour 10-27 cm (four demonstrations, dev).
+    """
+    r = {n: np.linalg.norm(np.asarray(m, float)[:, :3], axis=1) for n, m in local_means.items()}
+    nearest = np.maximum(np.min(np.stack(list(r.values())), axis=0), 1e-3)
+    return {n: np.clip(np.log2(2.0 * np.maximum(v, 1e-3) / (ratio * nearest)), 0.0, 1.0)
+            for n, v in r.items()}

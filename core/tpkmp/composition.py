@@ -192,8 +192,9 @@ def compose(parts: list[tuple[TPKMP, str]], names: list[str] | None = None,
     if len(names) != len(parts) or len(set(names)) != len(names):
         raise ValueError(f"names: need {len(parts)} distinct names, got {names}")
     hyper = dict(parts[0][0].hyper)
-    for own in ("governance", "arrangement", "coupling", "orientation_lever"):  # the source's own
-        hyper.pop(own, None)
+    own = ("governance", "arrangement", "coupling", "orientation_lever", "remoteness")
+    for key in own:  # the source's own
+        hyper.pop(key, None)
     hyper["composed_from"] = [
         {"frame": frame, "duration": float(model.duration)} for model, frame in parts
     ]

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.tpkmp.alignment import align_indices
-from core.tpkmp.arrangement import arrangement_stats, displacement, inflation, looseness
+from core.tpkmp.arrangement import arrangement_stats, displacement, inflation, looseness, remoteness
 from core.tpkmp.coupling import GRID, coupling_scale
 from core.tpkmp.data import BLOCKS, Demonstration, Trajectory
 from core.tpkmp.fusion import fuse_poses, local_to_world
@@ -59,6 +59,7 @@ DEFAULTS: dict = {
     "coupling": False,
     "orientation_lever": None,
     "displacement": False,
+    "remoteness": None,
 }
 """Fit hyperparameters (``TPKMP.fit(**hyper)`` overrides any of them).
 
@@ -112,6 +113,13 @@ demonstrated arrangement, the square of how far the other frames now stand from 
 demonstrations put them to a frame's loose position variance
 (:func:`core.tpkmp.arrangement.displacement`): from two demonstrations the multiplicative
 inflation leaves a loose frame millimetres sure across the one direction they varied.
+
+``remoteness`` (a distance ratio; None: off; only with ``displacement``) lets a frame count
+as loose for the displacement term where it is far from the hand against the nearest frame
+(:func:`core.tpkmp.arrangement.remoteness`: from half this ratio, fully at it): where two
+demonstrations put the can in about the same place relative to the box, the can frame was as
+sure of the grasp as the box frame and the plain product closed the fingers 2-22 cm from the
+box frame's grasp (dev split, base seed 5, seven of eight layouts); with ``4``, within 1 mm.
 
 ``orientation_lever`` (m; None: off) adds ``v / L**2`` to a frame's orientation variances
 (each axis), ``v`` its mean position variance at that phase, when there are two or more frames:
@@ -336,14 +344,19 @@ class TPKMP:
         alpha = inflation(stats, frames, self.frame_names) if stats else {}
         moved = (displacement(stats, frames, self.frame_names)
                  if stats and self.hyper.get("displacement") else {})
+        local = {name: self.kmps[name].predict(phase) for name in self.frame_names}
+        ratio = self.hyper.get("remoteness")
+        remote = (remoteness({n: m for n, (m, _) in local.items()}, ratio)
+                  if moved and ratio and len(self.frame_names) > 1 else {})
         for name in self.frame_names:
-            mean, cov = self.kmps[name].predict(phase)
+            mean, cov = local[name]
             a = alpha.get(name, 1.0)
             if a > 1.0:  # beyond the demonstrated arrangement: the loose part grows
                 loose = looseness(cov)
                 cov = cov * (1.0 + (a - 1.0) * loose)[:, None, None]
                 if name in moved:  # and is no surer than how far the others moved
-                    cov = cov + (loose * moved[name] ** 2)[:, None, None] * _POS_BLOCK
+                    far = np.maximum(loose, remote[name]) if name in remote else loose
+                    cov = cov + (far * moved[name] ** 2)[:, None, None] * _POS_BLOCK
             p, q, g, c = local_to_world(frames[name], self.aux[name], mean, cov)
             if lever and len(self.frame_names) > 1:  # no surer of the turn than of the place
                 v = np.trace(c[:, :3, :3], axis1=1, axis2=2) / 3.0

@@ -134,6 +134,7 @@ HYPER_BOUNDS: dict[str, Any] = {
     "coupling": bool,
     "orientation_lever": (None, Bound(0.01, 10.0, unit="m")),
     "displacement": bool,
+    "remoteness": (None, Bound(1.05, 100.0)),
 }
 """Bounds of the fit hyperparameters (``model.hyper`` and ``provenance.hyperparameters``);
 ``fusion_iterations`` is run at every prediction, the sizes at every retraining."""
@@ -336,7 +337,7 @@ def validate_hyper(data: Any, where: str, frame_names: list[str] | None = None) 
                                  "orientation std rad], each >= 0 and <= 1")
             for i, (v, b) in enumerate(zip(value, rule, strict=True)):
                 b.check(f"{field}[{i}]", v)
-        elif key == "orientation_lever":
+        elif key in ("orientation_lever", "remoteness"):
             if value is not None:
                 try:
                     rule[1].check(field, value)

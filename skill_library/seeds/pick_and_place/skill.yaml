@@ -56,6 +56,7 @@ model:
     coupling: false
     orientation_lever: 0.5
     displacement: true
+    remoteness: 4.0
     arrangement:
       object|target:
         mean: [-0.38771546446782656, 0.018288860724508044, 0.023999940368642676, 0.1, 0.0]

@@ -59,6 +59,7 @@ model:
     coupling: false
     orientation_lever: 0.5
     displacement: true
+    remoteness: 4.0
     arrangement:
       source|target:
         mean: [-0.2310140865219602, 0.20278214704698322, 0.1279997292077041, 0.09686137866892724, 0.01160644691813171]
