@@ -23,6 +23,7 @@ from itertools import product
 import numpy as np
 
 from core.assistant.frames import skill_frames
+from core.objects import GRIPPER_CLOSED
 from core.perception.types import Observation
 from core.tpkmp import Trajectory
 from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix
@@ -378,7 +379,7 @@ def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | Non
 def _first_closing(traj: Trajectory) -> int | None:
     """The sample at which the gripper first closes from open, or None: no grasp, or it holds
     something from the start (moving the hand would move what it holds)."""
-    closed = traj.gripper < 0.04
+    closed = traj.gripper < GRIPPER_CLOSED
     return None if not closed.any() or closed[0] else int(np.argmax(closed))
 
 
@@ -470,7 +471,7 @@ def slanted(traj: Trajectory, angle: float, reach: float = SLANT_REACH) -> Traje
     k = _first_closing(traj)
     if k is None:
         return None
-    closed = traj.gripper < 0.04
+    closed = traj.gripper < GRIPPER_CLOSED
     opened = np.flatnonzero(~closed[k:])
     r = k + int(opened[0]) - 1 if len(opened) else len(closed) - 1
     R = quat_to_matrix(traj.quaternion)

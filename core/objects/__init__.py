@@ -12,6 +12,7 @@ from core.objects.affordances import AFFORDANCES, affordances, has_affordance
 from core.objects.catalogue import (
     GRASP_OPENING,
     GRASP_REACH,
+    GRIPPER_CLOSED,
     GRIPPER_MAX,
     OBJECTS,
     ObjectModel,
@@ -20,6 +21,6 @@ from core.objects.catalogue import (
     model_for,
 )
 
-__all__ = ["AFFORDANCES", "GRASP_OPENING", "GRASP_REACH", "GRIPPER_MAX", "OBJECTS",
-           "ObjectModel", "affordances", "base_label", "grasp_anchor", "has_affordance",
+__all__ = ["AFFORDANCES", "GRASP_OPENING", "GRASP_REACH", "GRIPPER_CLOSED", "GRIPPER_MAX",
+           "OBJECTS", "ObjectModel", "affordances", "base_label", "grasp_anchor", "has_affordance",
            "model_for"]

@@ -16,11 +16,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["GRASP_OPENING", "GRASP_REACH", "GRIPPER_MAX", "OBJECTS", "ObjectModel", "base_label",
-           "grasp_anchor", "model_for"]
+__all__ = ["GRASP_OPENING", "GRASP_REACH", "GRIPPER_CLOSED", "GRIPPER_MAX", "OBJECTS",
+           "ObjectModel", "base_label", "grasp_anchor", "model_for"]
 
 GRIPPER_MAX = 0.08
 """Largest finger opening of the Panda gripper (m)."""
+GRIPPER_CLOSED = 0.04
+"""Gripper commands (m) below this close the fingers with the force limit; from it up they open
+to the width. Demonstrations, plans and checks read a gripper value below it as closed."""
 GRASP_OPENING = GRIPPER_MAX - 0.004
 """Widest object (m) a top grasp takes between the fingers (4 mm to spare)."""
 GRASP_REACH = 0.03

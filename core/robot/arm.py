@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-from core.objects import GRIPPER_MAX
+from core.objects import GRIPPER_CLOSED, GRIPPER_MAX
 from core.robot.model import N_ARM, PANDA_URDF, Kinematics, PandaModel
 from core.robot.vec import norm
 
@@ -122,7 +122,7 @@ class Arm:
     def set_gripper(self, width: float, force: float = FINGER_FORCE) -> None:
         """Command the finger opening (m): below 0.04 closes fully with ``force`` per finger."""
         self.gripper_command = float(np.clip(width, 0.0, GRIPPER_MAX))
-        target = 0.0 if self.gripper_command < 0.04 else self.gripper_command / 2
+        target = 0.0 if self.gripper_command < GRIPPER_CLOSED else self.gripper_command / 2
         p.setJointMotorControlArray(self.body, _FINGERS, p.POSITION_CONTROL,
                                     targetPositions=[target, target], forces=[force, force],
                                     positionGains=[0.05, 0.05], physicsClientId=self.client)
@@ -134,7 +134,7 @@ class Arm:
 
     @property
     def gripper_closed(self) -> bool:
-        return self.gripper_command < 0.04
+        return self.gripper_command < GRIPPER_CLOSED
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-from core.objects import base_label
+from core.objects import GRIPPER_CLOSED, base_label
 from core.objects.catalogue import OBJECTS
 from core.perception.types import Observation
 from core.robot.arm import GRIPPER_MAX, HAND_LINK, rot_to_quat
@@ -116,7 +116,7 @@ class PlanningScene:
         ndarray of bool, shape (K,)
         """
         R = quat_to_matrix(np.asarray(quaternion, float))
-        closed = np.asarray(gripper, float) < 0.04
+        closed = np.asarray(gripper, float) < GRIPPER_CLOSED
         carried = list(self._carried(position, R, closed))
         grasped = {lb for lb, _ in carried if lb}
         hit = np.zeros(len(q), dtype=bool)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.objects import model_for
+from core.objects import GRIPPER_CLOSED, model_for
 from core.robot import checks
 from core.robot.recording import Recording
 from core.robot.world import World
@@ -45,7 +45,8 @@ class DemoCheck:
 
 def _closings(rec: Recording) -> list[int]:
     g = np.asarray(rec.gripper, float)
-    return [int(i) + 1 for i in np.flatnonzero((g[:-1] > 0.04) & (g[1:] <= 0.04))]
+    closing = (g[:-1] > GRIPPER_CLOSED) & (g[1:] <= GRIPPER_CLOSED)
+    return [int(i) + 1 for i in np.flatnonzero(closing)]
 
 
 def _any_task(world: World, rec: Recording) -> DemoCheck:

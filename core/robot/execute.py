@@ -19,6 +19,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial.transform import Rotation, Slerp
 
+from core.objects import GRIPPER_CLOSED
 from core.robot.control import CartesianImpedance, rotvec
 from core.robot.world import DT, World
 
@@ -419,7 +420,8 @@ def execute_trajectory(world: World, time, position, quaternion, gripper, *, set
             imp.posture = posture[k]
             imp.posture_velocity = rate * posture_velocity[k]
         g = grip[k]
-        if last_grip is None or (g < 0.04) != (last_grip < 0.04) or abs(g - last_grip) > 1e-3:
+        switched = last_grip is not None and (g < GRIPPER_CLOSED) != (last_grip < GRIPPER_CLOSED)
+        if last_grip is None or switched or abs(g - last_grip) > 1e-3:
             arm.set_gripper(g)
             last_grip = g
         world.step(1)

@@ -16,6 +16,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial.transform import Rotation
 
+from core.objects import GRIPPER_CLOSED
 from core.robot.arm import GRIPPER_MAX, HAND_LINK, rot_to_quat
 from core.robot.control import (
     GravityCompensation,
@@ -245,7 +246,7 @@ class Teleop:
         self.recorder = Recorder(world)
         self.step_size = step
         self.angle_step = angle_step
-        self.gripper_open = world.arm.gripper_command >= 0.04
+        self.gripper_open = world.arm.gripper_command >= GRIPPER_CLOSED
 
     def translate(self, x: int = 0, y: int = 0, z: int = 0) -> None:
         """Move the hand target by ``(x, y, z)`` key steps (each -1, 0 or 1, or any int)."""
