@@ -292,7 +292,8 @@ def test_the_fallback_plan_a_fraction_of_a_millimetre_past_the_wall_is_moved_ont
         monkeypatch):
     """With no clean plan the executor runs the best one anyway: crossing the workspace's wall
     by 0.3 mm it is moved onto the wall like a clean plan, not handed on to be refused whole;
-    5 mm past it is left as it is (and refused)."""
+    5 mm past at its start (the arm's own pose, which no push may move) it is left as it is
+    (and refused)."""
     from core.assistant.trajectory import plan_execution
     from core.evaluation.trials import perceive
     from core.robot import execute as ex
@@ -474,3 +475,88 @@ def test_a_box_whose_reachable_end_faces_a_can_is_taken_at_a_slant():
     assert ex.plan.feasible and not ex.touching
     k = int(np.argmax(ex.trajectory.gripper < 0.04))
     assert quat_to_matrix(ex.trajectory.quaternion[k])[2, 2] < -0.4  # coming down onto it
+
+
+def _transit(dip: float, at: float = 0.5, n=601):
+    """A 12 s pick-and-place-like path at x = 0.3 m that swings ``dip`` (m) past the x = 0.15 m
+    wall around phase ``at`` (a Gaussian in phase, sd 0.04), grasping at s = 0.2 and releasing
+    at s = 0.8."""
+    s = np.linspace(0.0, 1.0, n)
+    x = 0.3 - (0.15 + dip) * np.exp(-0.5 * ((s - at) / 0.04) ** 2)
+    pos = np.column_stack([x, 0.2 * s - 0.1, np.full(n, 0.3)])
+    quat = np.broadcast_to(DOWN, (n, 4)).copy()
+    grip = np.where((s >= 0.2) & (s < 0.8), 0.0, 0.08)
+    return Trajectory(s, pos, quat, grip, np.zeros((n, 7, 7)), 12.0)
+
+
+def test_a_transit_that_swings_past_the_base_wall_is_pushed_smoothly_inside():
+    """A clean path 6 cm past the x = 0.15 m wall in its transit is moved back inside by a
+    smooth bump (every sample at least the margin in, grasp, release and start where they
+    were, the extra speed bounded); past the largest push, or at the grasp, it is not."""
+    from core.assistant.trajectory import PUSH_HOLD, PUSH_KEEP, PUSH_MARGIN, PUSH_MAX, pushed_inside
+    from core.robot import execute as ex
+
+    inside = _transit(-0.05)  # stays 5 cm inside
+    assert pushed_inside(inside) is inside
+    traj = _transit(0.06)
+    assert ex.workspace_violation(traj.position) is not None
+    moved = pushed_inside(traj)
+    assert moved is not None and ex.workspace_violation(moved.position) is None
+    wall = ex.WORKSPACE["x"][0] + PUSH_MARGIN
+    assert moved.position[:, 0].min() >= wall - 1e-9
+    delta = moved.position - traj.position
+    assert np.abs(delta[:, 1:]).max() == 0.0 and delta[:, 0].min() >= 0.0  # along the normal
+    assert delta[:, 0].max() == pytest.approx(wall - traj.position[:, 0].min(), rel=0.05)
+    time = traj.phase * traj.duration
+    for event in (0.0, 0.2 * 12.0, 0.8 * 12.0):
+        near = np.abs(time - event) <= PUSH_KEEP
+        assert np.abs(delta[near]).max() <= 0.001
+    # a raised cosine over about 2 PUSH_HOLD: peak slope ~ pi / 2 * height / (2 PUSH_HOLD)
+    speed = np.abs(np.diff(delta[:, 0])) / np.diff(time)
+    assert speed.max() <= 1.2 * np.pi / 2 * delta[:, 0].max() / (2 * PUSH_HOLD) + 1e-9
+    np.testing.assert_array_equal(moved.quaternion, traj.quaternion)
+    np.testing.assert_array_equal(moved.gripper, traj.gripper)
+    assert pushed_inside(_transit(PUSH_MAX + 0.01)) is None  # too far to push
+    assert pushed_inside(_transit(0.03, at=0.22)) is None  # at the grasp: another grasp
+
+
+def test_a_clean_plan_past_a_wall_in_its_transit_is_pushed_inside_and_checked_again(monkeypatch):
+    """The seed pick-and-place carries the apple back to x = 0.443 m between grasp and
+    release. With the workspace's near wall put at x = 0.4465 m the clean plan crosses it by
+    3 mm (more than FENCE_TOL: no choice is inside); the planner runs it pushed inside,
+    checked clean again, with start, grasp and release where they were, instead of handing
+    on a plan the executor refuses. With the wall at x = 0.47 m the crossing reaches the grasp
+    and the clean plan is handed on as it is (refused). The push's time constants are
+    shortened: the seed's transit back is shorter than the product's windows."""
+    from core.assistant import trajectory as tj
+    from core.evaluation.trials import perceive
+    from core.robot import execute as ex
+    from core.robot.arm import HOME
+    from core.robot.scenes import make_scene
+    from core.robot.world import World
+    from skill_library.library import SEEDS_DIR, load_skill_dir
+
+    skill = load_skill_dir(SEEDS_DIR / "pick_and_place")
+    bindings = {"object": "apple", "target": "plate"}
+    monkeypatch.setattr(tj, "PUSH_HOLD", 0.2)
+    monkeypatch.setattr(tj, "PUSH_KEEP", 0.1)
+    with World(seed=21) as world:
+        world.load_scene(make_scene("pick_place", seed=21))
+        world.arm.reset(np.asarray(HOME, float) + [0, 0.3, 0, 0.3, 0, 0, 0])  # TCP x = 0.5 m
+        obs = perceive(world, "truth")
+        free = tj.plan_execution(skill, obs, bindings, world, symmetric=False)
+        x = free.trajectory.position[:, 0]
+        assert not free.touching and x[0] > 0.49 and 0.44 < x.min() < 0.4435
+        monkeypatch.setitem(ex.WORKSPACE, "x", (0.4465, ex.WORKSPACE["x"][1]))
+        pushed = tj.plan_execution(skill, obs, bindings, world, symmetric=False)
+        t = pushed.trajectory
+        assert ex.workspace_violation(t.position) is None and not pushed.touching
+        assert pushed.plan.feasible and t.position[:, 0].min() >= 0.4465 + tj.PUSH_MARGIN - 1e-9
+        closed = t.gripper < 0.04
+        events = np.flatnonzero(closed[1:] != closed[:-1]) + 1
+        assert len(events) == 2
+        for k in [0, *events]:  # start, grasp and release within a millimetre
+            assert np.linalg.norm(t.position[k] - free.trajectory.position[k]) <= 0.001
+        monkeypatch.setitem(ex.WORKSPACE, "x", (0.47, ex.WORKSPACE["x"][1]))
+        refused = tj.plan_execution(skill, obs, bindings, world, symmetric=False)
+        assert ex.workspace_violation(refused.trajectory.position) is not None
