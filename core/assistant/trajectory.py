@@ -399,14 +399,15 @@ leaves where they are: moving them would move where the fingers take or leave th
 
 
 def pushed_inside(traj: Trajectory) -> Trajectory | None:
-    """``traj`` moved smoothly into the workspace's box where it leaves it, or None.
+    """``traj`` moved smoothly into the workspace's box where it leaves it, or None; ``traj``
+    itself where it stays inside the box (the reach sphere is the caller's to check).
 
     Where the path crosses a wall (in practice x = 0.15 m, the arm's own base: a transit that
     swings near it as the demonstrations never did), each position is moved along the wall's
     normal by a smooth bump that covers the crossing plus :data:`PUSH_MARGIN`: the largest
     push needed within :data:`PUSH_HOLD` either side, smoothed by a Hann window as wide, so
-    every sample is pushed at least as far as it needs and the speed changes gently. Orientation and
-    gripper are unchanged, so whatever the hand holds is only carried along a shifted line.
+    every sample is pushed at least as far as it needs and the speed changes gently.
+    Orientation and gripper are unchanged: what the hand holds is carried along a shifted line.
     None where the push would exceed :data:`PUSH_MAX`, move a sample within :data:`PUSH_KEEP`
     of a grasp or release or the path's start by more than 1 mm, or still leave the reach
     sphere. The caller checks the pushed path again (reach, branches, contact) before running
