@@ -364,6 +364,14 @@ FENCE_TOL = 0.002
 reaching a pose, so the plan checked for the path holds for the moved one."""
 
 
+def _workspace_box() -> tuple[np.ndarray, np.ndarray]:
+    """The executor's workspace box as (lo (3,), hi (3,)) in x, y, z (m), read when called."""
+    from core.robot.execute import WORKSPACE
+
+    return (np.array([WORKSPACE[a][0] for a in "xyz"]),
+            np.array([WORKSPACE[a][1] for a in "xyz"]))
+
+
 def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | None:
     """``traj`` inside the executor's workspace, or None where it leaves it by more than ``tol``.
 
@@ -375,10 +383,9 @@ def into_workspace(traj: Trajectory, tol: float = FENCE_TOL) -> Trajectory | Non
     message then gave the first sample across it, not the deepest: a dev refusal that read
     0.5 mm went 68 mm past. The message now gives the deepest.) The reach sphere is not moved.
     """
-    from core.robot.execute import WORKSPACE, outside_workspace
+    from core.robot.execute import outside_workspace
 
-    lo = np.array([WORKSPACE[a][0] for a in "xyz"])
-    hi = np.array([WORKSPACE[a][1] for a in "xyz"])
+    lo, hi = _workspace_box()
     past = np.maximum(lo - traj.position, traj.position - hi).max()
     if past > tol:
         return None
@@ -417,10 +424,10 @@ def pushed_inside(traj: Trajectory) -> Trajectory | None:
     """
     from scipy.ndimage import maximum_filter1d
 
-    from core.robot.execute import WORKSPACE, outside_workspace
+    from core.robot.execute import outside_workspace
 
-    lo = np.array([WORKSPACE[a][0] for a in "xyz"]) + PUSH_MARGIN
-    hi = np.array([WORKSPACE[a][1] for a in "xyz"]) - PUSH_MARGIN
+    lo, hi = _workspace_box()
+    lo, hi = lo + PUSH_MARGIN, hi - PUSH_MARGIN
     pos = traj.position
     need_up = np.maximum(lo - pos, 0.0)  # (T, 3)
     need_down = np.maximum(pos - hi, 0.0)
