@@ -351,11 +351,13 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         if outside:  # the executor refuses it before moving: the safe end
             return outside[0]
         _, traj, frames, full = best
-        inside = into_workspace(traj)
-        if inside is None and (pushed := pushed_inside(traj)) is not None:
-            traj, full = pushed, None  # kept off the wall: its own plan
+        inside = into_workspace(traj)  # within FENCE_TOL: the plan checked for traj holds
+        if inside is None:
+            pushed = pushed_inside(traj)
+            if pushed is not None and pushed is not traj:
+                traj, full = pushed, None  # kept off the wall: its own plan
         plan, touching = full or check(traj, full_samples(traj))
-    return Execution(into_workspace(traj) or traj, frames, plan, touching, len(choices))
+    return Execution(inside or traj, frames, plan, touching, len(choices))
 
 
 FENCE_TOL = 0.002
