@@ -560,3 +560,30 @@ def test_a_clean_plan_past_a_wall_in_its_transit_is_pushed_inside_and_checked_ag
         monkeypatch.setitem(ex.WORKSPACE, "x", (0.47, ex.WORKSPACE["x"][1]))
         refused = tj.plan_execution(skill, obs, bindings, world, symmetric=False)
         assert ex.workspace_violation(refused.trajectory.position) is not None
+
+
+def test_the_full_plan_is_spaced_by_the_hands_travel_not_by_time():
+    """A 30 cm dash in a tenth of the time, a slow crawl and a turn in place: consecutive
+    checked samples are at most CHECK_STEP of travel apart (plus one path step), the turn
+    counts at CHECK_LEVER, and a time-even plan of the same count would leave 3 cm gaps."""
+    from core.assistant.trajectory import CHECK_LEVER, CHECK_STEP, full_index
+
+    n = 1000
+    s = np.linspace(0.0, 1.0, n)
+    x = np.interp(s, [0.0, 0.1, 0.8, 1.0], [0.3, 0.6, 0.62, 0.62])
+    pos = np.column_stack([x, np.zeros(n), np.full(n, 0.3)])
+    angle = np.interp(s, [0.0, 0.8, 1.0], [0.0, 0.0, 1.5])
+    quat = quat_multiply(quat_exp(np.column_stack([np.zeros((n, 2)), angle])),
+                         np.broadcast_to(DOWN, (n, 4)))
+    traj = Trajectory(s, pos, quat, np.full(n, 0.08), np.zeros((n, 7, 7)), 10.0)
+    idx = full_index(traj)
+    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(x)) + CHECK_LEVER
+                                              * np.abs(np.diff(angle)))])
+    assert idx[0] == 0 and idx[-1] == n - 1 and np.all(np.diff(idx) > 0)
+    assert np.diff(travel[idx]).max() <= CHECK_STEP + np.diff(travel).max() + 1e-9
+    total = 0.32 + CHECK_LEVER * 1.5
+    assert len(idx) == pytest.approx(total / CHECK_STEP, abs=2)
+    dash = (idx < 100).sum()  # 30 cm in the first tenth: about 30 samples, not 3
+    assert 28 <= dash <= 32
+    even = np.linspace(0, n - 1, len(idx)).round().astype(int)
+    assert np.diff(travel[even]).max() > 2.5 * CHECK_STEP

@@ -205,6 +205,11 @@ class Execution:
         (:meth:`core.robot.clearance.PlanningScene.collisions`).
     choices : int
         How many equivalent frame sets were weighed (1: no symmetric object).
+    kind : str
+        How :func:`plan_execution` settled on it: ``clean`` (reached, no switch, touching
+        nothing, inside the workspace), ``pushed`` (clean once pushed off the workspace's wall),
+        ``outside`` (clean but past a wall: the executor refuses it) or ``fallback`` (no
+        choice was clean: the least bad one).
     """
 
     trajectory: Trajectory
@@ -212,6 +217,7 @@ class Execution:
     plan: object
     touching: int
     choices: int
+    kind: str = "clean"
 
     @property
     def time(self) -> np.ndarray:
@@ -223,18 +229,42 @@ class Execution:
 
 
 CHECK_STEP = 0.01
-"""TCP travel (m) between two postures of the full plan: the fingers open round a box with about
-a centimetre to spare, so a coarser plan can pass a finger through the box's corner between two
-checked postures (the pose suite's dev run, 48 samples along 1.5 m: one every 3 cm)."""
+"""Travel (m, as :func:`full_index` counts it) between two postures of the full plan: the
+fingers open round a box with about a centimetre to spare, so a coarser plan can pass a finger
+through the box's corner between two checked postures (the pose suite's dev run, 48 samples
+along 1.5 m: one every 3 cm)."""
 
 
-def full_samples(traj: Trajectory) -> int:
-    """Samples of the full plan of ``traj``: one per :data:`CHECK_STEP` of TCP travel, at least
-    :data:`core.robot.plan.SAMPLES`."""
+CHECK_LEVER = 0.1
+"""Lever (m) that counts the TCP's turning as travel in the full plan's spacing: a fingertip or
+a carried box's corner this far from the TCP moves ``CHECK_LEVER * angle`` as the hand turns."""
+
+
+def full_index(traj: Trajectory) -> np.ndarray:
+    """Path indices of the full plan of ``traj``: one per :data:`CHECK_STEP` of travel, at least
+    :data:`core.robot.plan.SAMPLES` in all.
+
+    Travel is the TCP's translation plus its rotation times :data:`CHECK_LEVER`, so the samples
+    are spaced by how far the hand moves, not by time: spaced evenly in time, the fast descent
+    beside a box put 3 cm between two checked postures, and a finger passed 2.6 mm into the
+    box's corner between them (dev demos suite, base seed 6: a 45 N touch held the hand 66 mm
+    above its path until the tracking stop).
+
+    Returns
+    -------
+    ndarray of int, shape (K,)
+        Increasing indices into the path's samples, the first and last included.
+    """
     from core.robot.plan import SAMPLES
 
-    travel = float(np.linalg.norm(np.diff(traj.position, axis=0), axis=1).sum())
-    return max(SAMPLES, int(np.ceil(travel / CHECK_STEP)))
+    n = len(traj.position)
+    step = np.linalg.norm(np.diff(traj.position, axis=0), axis=1)
+    q = np.asarray(traj.quaternion, float)
+    dot = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=1)), 0.0, 1.0)
+    s = np.concatenate([[0.0], np.cumsum(step + CHECK_LEVER * 2.0 * np.arccos(dot))])
+    k = max(SAMPLES, int(np.ceil(s[-1] / CHECK_STEP)) + 1)
+    idx = np.searchsorted(s, np.linspace(0.0, s[-1], k) - 1e-12)
+    return np.unique(np.concatenate([[0], np.clip(idx, 0, n - 1), [n - 1]]))
 
 
 SCREEN_SAMPLES = 16
@@ -288,11 +318,13 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
     q0 = np.asarray(world.arm.q[:7], float)
     T = max(100, int(skill.duration * samples_per_second))
 
-    def check(traj: Trajectory, samples: int = SAMPLES) -> tuple:
-        """The plan at ``samples`` path samples and how many of them touch an object."""
+    def check(traj: Trajectory, samples: int | None = None) -> tuple:
+        """The plan at ``samples`` path samples evenly in time (None: the full plan's,
+        :func:`full_index`) and how many of them touch an object."""
         time = traj.phase * traj.duration
         plan = plan_joints(time, traj.position, quat_to_matrix(traj.quaternion), q0,
-                           samples=samples)
+                           samples=samples or SAMPLES,
+                           index=full_index(traj) if samples is None else None)
         i = np.searchsorted(time, plan.time - 1e-9)
         touching = int(scene.collisions(plan.q, traj.position[i], traj.quaternion[i],
                                         traj.gripper[i]).sum())
@@ -333,7 +365,7 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
             quick, touching = check(traj, SCREEN_SAMPLES)
             full = None
             if quick.feasible and not touching:  # confirmed on the full plan's samples
-                full = check(traj, full_samples(traj))
+                full = check(traj)
                 if full[0].feasible and not full[1]:
                     inside = into_workspace(traj)
                     if inside is not None:
@@ -345,19 +377,21 @@ def plan_execution(skill, observation: Observation, bindings: dict[str, str], wo
         for ex in outside:  # clean but past a wall: kept off it, if that is clean too
             pushed = pushed_inside(ex.trajectory)
             if pushed is not None:
-                plan, touching = check(pushed, full_samples(pushed))
+                plan, touching = check(pushed)
                 if plan.feasible and not touching:
-                    return Execution(pushed, ex.frames, plan, touching, len(choices))
+                    return Execution(pushed, ex.frames, plan, touching, len(choices), "pushed")
         if outside:  # the executor refuses it before moving: the safe end
-            return outside[0]
+            ex = outside[0]
+            return Execution(ex.trajectory, ex.frames, ex.plan, ex.touching, len(choices),
+                             "outside")
         _, traj, frames, full = best
         inside = into_workspace(traj)  # within FENCE_TOL: the plan checked for traj holds
         if inside is None:
             pushed = pushed_inside(traj)
             if pushed is not None and pushed is not traj:
                 traj, full = pushed, None  # kept off the wall: its own plan
-        plan, touching = full or check(traj, full_samples(traj))
-    return Execution(inside or traj, frames, plan, touching, len(choices))
+        plan, touching = full or check(traj)
+    return Execution(inside or traj, frames, plan, touching, len(choices), "fallback")
 
 
 FENCE_TOL = 0.002

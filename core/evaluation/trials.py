@@ -90,7 +90,7 @@ def run_trial(spec: dict) -> dict:
     t0 = time.perf_counter()
     rec = {k: spec.get(k) for k in ("suite", "group", "index", "seed", "base_seed", "split",
                                     "skill", "bindings", "perception", "cameras", "symmetric",
-                                    "config")}
+                                    "config", "scene", "scene_kwargs")}
     rec["decision"] = spec.get("decision", "match")
     if spec.get("reachable") is False:  # no posture of the arm reaches it: not CLASP's failure
         rec.update(success=False, unreachable=True,
@@ -175,7 +175,8 @@ def _execute(spec: dict) -> dict:
         plan = plan_execution(skill, obs, bindings, world, symmetric=symmetric)
         out["frame_yaw_deg"] = {role: round(float(np.degrees(2 * np.arctan2(
             f.quaternion[2], f.quaternion[3]))), 1) for role, f in plan.frames.items()}
-        out["plan"] = {"choices": plan.choices, "touching_samples": plan.touching,
+        out["plan"] = {"kind": plan.kind, "choices": plan.choices,
+                       "touching_samples": plan.touching,
                        "unreachable_samples": int(plan.plan.unreachable.sum()),
                        "branch_switches": int(plan.plan.jumps.sum()),
                        "samples": len(plan.plan.unreachable)}

@@ -101,7 +101,8 @@ class JointPlan:
 _MODEL: PandaModel | None = None
 
 
-def plan_joints(time, position, rotation, q0, samples: int = SAMPLES) -> JointPlan:
+def plan_joints(time, position, rotation, q0, samples: int = SAMPLES,
+                index=None) -> JointPlan:
     """Solve the inverse kinematics along a path, warm-started from ``q0``.
 
     Parameters
@@ -114,6 +115,8 @@ def plan_joints(time, position, rotation, q0, samples: int = SAMPLES) -> JointPl
         The arm's current posture (the first warm start).
     samples : int
         Number of path samples solved (evenly spaced in index).
+    index : array of int, optional
+        The path indices to solve at instead (increasing; ``samples`` is then ignored).
 
     Returns
     -------
@@ -122,7 +125,8 @@ def plan_joints(time, position, rotation, q0, samples: int = SAMPLES) -> JointPl
     global _MODEL
     if _MODEL is None:
         _MODEL = PandaModel()
-    idx = np.unique(np.linspace(0, len(time) - 1, min(samples, len(time))).round().astype(int))
+    idx = (np.unique(np.asarray(index, int)) if index is not None else
+           np.unique(np.linspace(0, len(time) - 1, min(samples, len(time))).round().astype(int)))
     lo, hi = _MODEL.lower + PINNED, _MODEL.upper - PINNED
     q = np.asarray(q0, float)[:7].copy()
     qs, bad, pinned, jumps = [], [], [], []
