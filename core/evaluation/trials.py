@@ -181,16 +181,48 @@ def _execute(spec: dict) -> dict:
                        "branch_switches": int(plan.plan.jumps.sum()),
                        "samples": len(plan.plan.unreachable)}
         traj = plan.trajectory
-        res = execute_trajectory(world, plan.time, traj.position, traj.quaternion,
-                                 traj.gripper, postures=plan.postures)
+        palm = _PalmForce()
+        world.add_pre_step(palm)
+        try:
+            res = execute_trajectory(world, plan.time, traj.position, traj.quaternion,
+                                     traj.gripper, postures=plan.postures)
+        finally:
+            world.remove_pre_step(palm)
         out["execution"] = {"ok": bool(res.ok), "reason": res.reason,
                             "tracking_error_max_mm": round(res.tracking_error_max * 1000, 1),
                             "max_contact_force": round(res.max_contact_force, 1),
                             "duration": round(res.duration, 2),
-                            "slowest_rate": round(res.slowest_rate, 2)}
+                            "slowest_rate": round(res.slowest_rate, 2),
+                            "palm_force_max": round(palm.largest, 1)}
         verdict = judge(world, skill, truth_bindings, res)
         return {**out, "success": bool(verdict["success"]), "reason": verdict["reason"],
                 "goal": verdict["goal"]}
+
+
+class _PalmForce:
+    """Pre-step hook: the largest normal force (N) on the hand's body (the palm, not the
+    fingers) from anything it touches (an object or the table), sampled every 10 ms.
+
+    The safety monitor lets the hand touch what it holds. A box that turns or slides in the
+    fingers until it rests on the palm is pressed there at 90-350 N through the pour and throws
+    its contents (dev demos suite, base seeds 6-8), so the record says how hard."""
+
+    def __init__(self) -> None:
+        self.largest = 0.0
+        self._step = 0
+
+    def __call__(self, world) -> None:
+        import pybullet as p
+
+        from core.robot.arm import HAND_LINK
+
+        self._step += 1
+        if self._step % 10:
+            return
+        arm = world.arm
+        for c in p.getContactPoints(bodyA=arm.body, linkIndexA=HAND_LINK,
+                                    physicsClientId=arm.client):
+            self.largest = max(self.largest, float(c[9]))
 
 
 def train_skill(job: dict) -> dict:
