@@ -54,6 +54,13 @@ def test_every_suite_produces_physics_judged_records(smoke):
     assert comp["config"]["eq1_literal"]["compatible"] in (True, False)
     assert "compatible" in comp["config"]
     assert {r["group"] for r in recs["insert"]} >= {"fig1_flow", "symmetric", "as_perceived"}
+    run = [r for s in ("object", "pose", "insert") for r in recs[s] if "execution" in r]
+    assert run
+    for r in run:  # how the plan was settled, the palm's load, and the pins to replay it
+        assert r["plan"]["kind"] in {"clean", "pushed", "outside", "fallback"}
+        assert r["execution"]["palm_force_max"] >= 0.0
+        assert "scene_kwargs" in r
+    assert all(r["scene_kwargs"] for r in recs["pose"])
 
 
 def test_the_first_configuration_is_novel_and_far_from_the_demonstrations(smoke):

@@ -225,7 +225,13 @@ class Execution:
 
     @property
     def postures(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.plan.time, self.plan.q
+        """The posture reference for the executor's null space: the plan's postures at
+        :func:`posture_samples` times evenly spaced over the path, ``(time (K,), q (K, 7))``."""
+        t, q = self.plan.time, self.plan.q
+        if len(t) < 2:
+            return t, q
+        grid = np.linspace(t[0], t[-1], posture_samples(self.trajectory))
+        return grid, np.column_stack([np.interp(grid, t, q[:, j]) for j in range(q.shape[1])])
 
 
 CHECK_STEP = 0.01
@@ -233,6 +239,15 @@ CHECK_STEP = 0.01
 fingers open round a box with about a centimetre to spare, so a coarser plan can pass a finger
 through the box's corner between two checked postures (the pose suite's dev run, 48 samples
 along 1.5 m: one every 3 cm)."""
+
+
+def posture_samples(traj: Trajectory) -> int:
+    """Postures of the executor's reference for ``traj``: one per :data:`CHECK_STEP` of TCP
+    translation, evenly in time, at least :data:`core.robot.plan.SAMPLES`."""
+    from core.robot.plan import SAMPLES
+
+    travel = float(np.linalg.norm(np.diff(traj.position, axis=0), axis=1).sum())
+    return max(SAMPLES, int(np.ceil(travel / CHECK_STEP)))
 
 
 CHECK_LEVER = 0.1
