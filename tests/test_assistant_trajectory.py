@@ -587,3 +587,26 @@ def test_the_full_plan_is_spaced_by_the_hands_travel_not_by_time():
     assert 28 <= dash <= 32
     even = np.linspace(0, n - 1, len(idx)).round().astype(int)
     assert np.diff(travel[even]).max() > 2.5 * CHECK_STEP
+
+
+def test_the_executors_posture_reference_is_evenly_timed_whatever_the_checked_samples():
+    """The collision check samples by travel; the null-space reference handed to the executor
+    is the plan at posture_samples() instants evenly spaced in time (the density the executor
+    was tuned with: with the travel-spaced postures themselves, three dev pours from two
+    demonstrations that had poured lost their particles)."""
+    from types import SimpleNamespace
+
+    from core.assistant.trajectory import CHECK_STEP, Execution, posture_samples
+
+    n = 500
+    s = np.linspace(0.0, 1.0, n)
+    pos = np.column_stack([0.3 + 0.6 * s, np.zeros(n), np.full(n, 0.3)])
+    traj = Trajectory(s, pos, np.broadcast_to(DOWN, (n, 4)).copy(), np.full(n, 0.08),
+                      np.zeros((n, 7, 7)), 10.0)
+    t = np.array([0.0, 0.5, 0.6, 0.7, 4.0, 10.0])  # uneven, as the travel-spaced check gives
+    q = np.outer(t, np.arange(1.0, 8.0))  # joint j moves at (j + 1) rad per 10 s
+    ex = Execution(traj, {}, SimpleNamespace(time=t, q=q), 0, 1)
+    grid, ref = ex.postures
+    assert len(grid) == posture_samples(traj) == round(0.6 / CHECK_STEP)
+    assert np.allclose(np.diff(grid), grid[1] - grid[0]) and grid[0] == 0 and grid[-1] == 10
+    assert np.allclose(ref, np.outer(grid, np.arange(1.0, 8.0)))
