@@ -143,7 +143,7 @@ def demo_curve(curve: dict[str, dict], path: str | Path) -> Path:
     ax.set_ylabel("success (%) with Wilson 95% interval")
     ax.set_ylim(-5, 105)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="best")  # placed off the points and the baseline's marker
     ax.set_title("Data efficiency: pick-and-pour, vision")
     return _save(fig, path)
 

@@ -204,7 +204,7 @@ class _PalmForce:
     fingers) from anything it touches (an object or the table), sampled every 10 ms.
 
     The safety monitor lets the hand touch what it holds. A box that turns or slides in the
-    fingers until it rests on the palm is pressed there at 90-350 N through the pour and throws
+    fingers until it rests on the palm is pressed there at 90-400 N through the pour and throws
     its contents (dev demos suite, base seeds 6-8), so the record says how hard."""
 
     def __init__(self) -> None:
