@@ -270,13 +270,12 @@ def full_index(traj: Trajectory) -> np.ndarray:
     ndarray of int, shape (K,)
         Increasing indices into the path's samples, the first and last included.
     """
+    from core.robot.execute import path_steps
     from core.robot.plan import SAMPLES
 
     n = len(traj.position)
-    step = np.linalg.norm(np.diff(traj.position, axis=0), axis=1)
-    q = np.asarray(traj.quaternion, float)
-    dot = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=1)), 0.0, 1.0)
-    s = np.concatenate([[0.0], np.cumsum(step + CHECK_LEVER * 2.0 * np.arccos(dot))])
+    step, turn = path_steps(traj.position, np.asarray(traj.quaternion, float))
+    s = np.concatenate([[0.0], np.cumsum(step + CHECK_LEVER * turn)])
     k = max(SAMPLES, int(np.ceil(s[-1] / CHECK_STEP)) + 1)
     idx = np.searchsorted(s, np.linspace(0.0, s[-1], k) - 1e-12)
     return np.unique(np.concatenate([[0], np.clip(idx, 0, n - 1), [n - 1]]))

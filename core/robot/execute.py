@@ -25,8 +25,8 @@ from core.robot.world import DT, World
 
 __all__ = ["FORCE_LIMIT", "MAX_RATE", "MAX_SPEED", "WORKSPACE", "ExecutionResult",
            "ForceMonitor", "contact_forces", "excessive_force", "execute_trajectory", "force_limit",
-           "force_message", "held_bodies", "min_jerk", "speed_limited", "waypoint_trajectory",
-           "workspace_violation"]
+           "force_message", "held_bodies", "min_jerk", "path_steps", "speed_limited",
+           "waypoint_trajectory", "workspace_violation"]
 
 WORKSPACE = {"x": (0.15, 0.85), "y": (-0.65, 0.65), "z": (0.0, 0.80), "reach": 0.86}
 """TCP workspace limits: a box in the world frame (m), a reach from the shoulder (0, 0, 0.333)."""
@@ -299,6 +299,14 @@ MAX_RATE = 2.0
 """TCP rotation rate (rad/s) above which a trajectory is slowed down before execution."""
 
 
+def path_steps(position: np.ndarray, quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How far the TCP moves between consecutive samples of a path: the distance (T-1,) in m
+    and the turn (T-1,) in rad, from positions (T, 3) and quaternions (T, 4)."""
+    dp = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    dots = np.abs(np.sum(quaternion[1:] * quaternion[:-1], axis=1))
+    return dp, 2.0 * np.arccos(np.clip(dots, 0.0, 1.0))
+
+
 def speed_limited(time: np.ndarray, position: np.ndarray, quaternion: np.ndarray,
                   max_speed: float = MAX_SPEED, max_rate: float = MAX_RATE) -> np.ndarray:
     """Sample times (T,) stretched wherever the path between two samples would be faster than
@@ -306,9 +314,7 @@ def speed_limited(time: np.ndarray, position: np.ndarray, quaternion: np.ndarray
     generated trajectory that jumps (e.g. where the product of Gaussians hands over between
     frames) is followed slowly instead of overspeeding a joint."""
     dt = np.diff(time)
-    dp = np.linalg.norm(np.diff(position, axis=0), axis=1)
-    dots = np.abs(np.sum(quaternion[1:] * quaternion[:-1], axis=1))
-    da = 2.0 * np.arccos(np.clip(dots, 0.0, 1.0))
+    dp, da = path_steps(position, quaternion)
     need = np.maximum.reduce([dt, dp / max_speed, da / max_rate])
     return np.concatenate([[time[0]], time[0] + np.cumsum(need)])
 
