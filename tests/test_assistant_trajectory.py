@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from core.assistant.trajectory import bridge_loose, leave_from
-from core.robot.arm import HOME, rot_to_quat
+from core.robot.arm import HOME
 from core.robot.plan import plan_joints
 from core.tpkmp import Trajectory
-from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix
+from core.tpkmp.poses import quat_exp, quat_log, quat_multiply, quat_to_matrix, rot_to_quat
 
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])
 

@@ -9,9 +9,10 @@ import pytest
 from core.objects import OBJECTS, model_for
 from core.objects.poses import resting_poses
 from core.perception import Perception
-from core.perception.fitting import canonical_quaternion, quat_to_rot, rot_to_quat, rot_z
+from core.perception.fitting import canonical_quaternion, quat_to_rot, rot_z
 from core.robot.scenes import ObjectPlacement, SceneSpec
 from core.robot.world import World
+from core.tpkmp.poses import rot_to_quat
 
 
 def _angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:

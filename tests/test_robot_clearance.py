@@ -3,10 +3,10 @@
 import numpy as np
 
 from core.perception.types import DetectedObject, Observation
-from core.robot.arm import HOME, rot_to_quat
+from core.robot.arm import HOME
 from core.robot.clearance import PlanningScene
 from core.robot.model import PandaModel
-from core.tpkmp.poses import quat_to_matrix
+from core.tpkmp.poses import quat_to_matrix, rot_to_quat
 
 
 def _home_tcp():

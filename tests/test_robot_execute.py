@@ -5,12 +5,11 @@ import numpy as np
 import pytest
 
 from core.robot import execute as ex
-from core.robot.arm import rot_to_quat
 from core.robot.demonstrator import grasp_pose
 from core.robot.execute import execute_trajectory, waypoint_trajectory
 from core.robot.scenes import make_scene
 from core.robot.world import World
-from core.tpkmp.poses import quat_multiply
+from core.tpkmp.poses import quat_multiply, rot_to_quat
 
 
 def test_workspace_violation_is_refused_before_moving():

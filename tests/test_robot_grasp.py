@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from core.robot import checks
-from core.robot.arm import rot_to_quat
 from core.robot.demonstrator import grasp_pose
 from core.robot.execute import execute_trajectory, waypoint_trajectory
 from core.robot.scenes import make_scene
 from core.robot.world import World
+from core.tpkmp.poses import rot_to_quat
 
 
 @pytest.mark.parametrize("label", ["apple", "potted_meat_can"])

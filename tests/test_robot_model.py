@@ -4,8 +4,9 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from core.robot.arm import TCP_LINK, rot_to_quat
+from core.robot.arm import TCP_LINK
 from core.robot.world import World
+from core.tpkmp.poses import rot_to_quat
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,9 @@ from core.tpkmp.poses import (
     quat_log,
     quat_mean,
     quat_multiply,
+    quat_normalize,
     quat_to_matrix,
+    rot_to_quat,
 )
 
 RNG = np.random.default_rng(3)
@@ -113,3 +115,16 @@ def test_frame_rejects_bad_shapes():
         Frame([0.0, 1.0], [0, 0, 0, 1])
     with pytest.raises(ValueError, match="frame"):
         Frame.from_dict({"position": [0, 0, 0]})
+
+
+def test_rot_to_quat_inverts_quat_to_matrix_on_every_branch():
+    """Random turns and half turns about each axis (the trace <= 0 branch): the same rotation
+    back, with w >= 0."""
+    rng = np.random.default_rng(3)
+    qs = list(quat_normalize(rng.normal(size=(200, 4))))
+    qs += [quat_exp(np.pi * np.eye(3)[i] * s) for i in range(3) for s in (0.999, 1.0)]
+    for q in qs:
+        back = rot_to_quat(quat_to_matrix(q))
+        assert back[3] >= 0.0
+        assert np.isclose(np.linalg.norm(back), 1.0)
+        np.testing.assert_allclose(quat_to_matrix(back), quat_to_matrix(q), atol=1e-12)

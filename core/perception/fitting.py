@@ -26,9 +26,10 @@ from core.objects import model_for
 from core.objects.poses import RestingPose, resting_poses
 from core.perception.cameras import Camera
 from core.perception.models import point_model
+from core.tpkmp.poses import rot_to_quat
 
 __all__ = ["Fit", "Support", "canonical_quaternion", "canonical_yaw", "fit_pose", "quat_to_rot",
-           "rot_to_quat", "rot_z", "rotation_of", "verify"]
+           "rot_z", "rotation_of", "verify"]
 
 MAX_POINTS = 500
 """Observed points used by the final ICP per camera (random subsample)."""
@@ -55,26 +56,6 @@ def quat_to_rot(q) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
-
-
-def rot_to_quat(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) -> unit quaternion ``[x, y, z, w]`` with ``w >= 0``."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
-                      (R[1, 0] - R[0, 1]) / s, 0.25 * s])
-    else:
-        i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-12))
-        q = np.zeros(4)
-        q[i] = 0.25 * s
-        q[j] = (R[j, i] + R[i, j]) / s
-        q[k] = (R[k, i] + R[i, k]) / s
-        q[3] = (R[k, j] - R[j, k]) / s
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0 else -q
 
 
 def rotation_of(orientation) -> np.ndarray:

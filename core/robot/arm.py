@@ -13,7 +13,7 @@ import pybullet as p
 
 from core.objects import GRIPPER_CLOSED, GRIPPER_MAX
 from core.robot.model import N_ARM, PANDA_URDF, Kinematics, PandaModel
-from core.robot.vec import norm
+from core.tpkmp.poses import rot_to_quat
 
 __all__ = ["FINGER_FORCE", "GRIPPER_MAX", "HOME", "Arm"]
 
@@ -135,24 +135,3 @@ class Arm:
     @property
     def gripper_closed(self) -> bool:
         return self.gripper_command < GRIPPER_CLOSED
-
-
-def rot_to_quat(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) -> unit quaternion ``[x, y, z, w]`` (4,) with w >= 0."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
-                      (R[1, 0] - R[0, 1]) / s, 0.25 * s])
-    else:
-        diag = [R[0, 0], R[1, 1], R[2, 2]]
-        i = diag.index(max(diag))  # np.argmax releases the GIL (see core.robot.vec)
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
-        q = np.zeros(4)
-        q[i] = 0.25 * s
-        q[j] = (R[j, i] + R[i, j]) / s
-        q[k] = (R[k, i] + R[i, k]) / s
-        q[3] = (R[k, j] - R[j, k]) / s
-    q /= norm(q)
-    return q if q[3] >= 0 else -q

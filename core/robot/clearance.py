@@ -30,9 +30,9 @@ import pybullet as p
 from core.objects import GRIPPER_CLOSED, base_label
 from core.objects.catalogue import OBJECTS
 from core.perception.types import Observation
-from core.robot.arm import GRIPPER_MAX, HAND_LINK, rot_to_quat
+from core.robot.arm import GRIPPER_MAX, HAND_LINK
 from core.robot.model import N_ARM, PANDA_URDF
-from core.tpkmp.poses import quat_to_matrix
+from core.tpkmp.poses import quat_to_matrix, rot_to_quat
 
 __all__ = ["HAND_MARGIN", "LINK_MARGIN", "PlanningScene"]
 

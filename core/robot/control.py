@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from core.robot.arm import HOME, rot_to_quat
+from core.robot.arm import HOME
 from core.robot.model import Kinematics
 from core.robot.vec import norm
+from core.tpkmp.poses import rot_to_quat
 
 if TYPE_CHECKING:
     from core.robot.world import World

@@ -17,7 +17,7 @@ import pybullet as p
 from scipy.spatial.transform import Rotation
 
 from core.objects import GRIPPER_CLOSED
-from core.robot.arm import GRIPPER_MAX, HAND_LINK, rot_to_quat
+from core.robot.arm import GRIPPER_MAX, HAND_LINK
 from core.robot.control import (
     GravityCompensation,
     cartesian_inertia,
@@ -29,6 +29,7 @@ from core.robot.execute import ForceMonitor, contact_forces
 from core.robot.recording import Recording
 from core.robot.vec import dot, norm
 from core.robot.world import DT, World
+from core.tpkmp.poses import rot_to_quat
 
 __all__ = ["Hand", "Recorder", "Teleop"]
 

@@ -7,6 +7,7 @@ norm in ``[0, pi]``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ __all__ = [
     "quat_multiply",
     "quat_normalize",
     "quat_to_matrix",
+    "rot_to_quat",
     "skew",
 ]
 
@@ -61,6 +63,31 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ]
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) -> unit quaternion ``[x, y, z, w]`` (4,) with ``w >= 0``.
+
+    Scalar code on purpose: it runs in the 1 ms control step, where numpy's ``argmax`` and
+    ``norm`` would release the GIL (see :mod:`core.robot.vec`).
+    """
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
+                      (R[1, 0] - R[0, 1]) / s, 0.25 * s])
+    else:
+        diag = [R[0, 0], R[1, 1], R[2, 2]]
+        i = diag.index(max(diag))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-12))
+        q = np.zeros(4)
+        q[i] = 0.25 * s
+        q[j] = (R[j, i] + R[i, j]) / s
+        q[k] = (R[k, i] + R[i, k]) / s
+        q[3] = (R[k, j] - R[j, k]) / s
+    q /= math.sqrt(float(q @ q))
+    return q if q[3] >= 0 else -q
 
 
 def quat_exp(r: np.ndarray) -> np.ndarray:
