@@ -36,6 +36,10 @@ SKILLS = seed_schemas()
      {"source": "potted_meat_can", "target": "cracker_box"}),
     ("put the second apple on the plate", "two_apples", "pick_and_place",
      {"object": "apple_2", "target": "plate"}),
+    ("apple on the dish please", "tabletop", "pick_and_place",  # no verb: the structure says it
+     {"object": "apple", "target": "plate"}),
+    ("give the spam a pour into the cracker box", "tabletop", "pick_and_pour",
+     {"source": "potted_meat_can", "target": "cracker_box"}),
 ])
 def test_match_binds_detected_objects(reasoner, scenes, command, scene, skill, bindings):
     r = reasoner.match(command, scenes[scene], SKILLS)
@@ -48,6 +52,7 @@ def test_match_binds_detected_objects(reasoner, scenes, command, scene, skill, b
     ("stack the meat can on the cracker box", "stack"),
     ("juggle the apple", None),  # no table knows "juggle": the embeddings find no skill
     ("wipe the plate", "wipe"),
+    ("the ring on the peg please", "insert"),  # verbless, read as an insertion
 ])
 def test_gap_is_no_match_not_a_forced_match(reasoner, scenes, command, missing):
     scene = scenes["ring_station" if "ring" in command else "tabletop"]

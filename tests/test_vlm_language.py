@@ -59,6 +59,43 @@ def test_roles_and_relations(cmd, roles):
     assert _roles(_one(cmd)) == roles
 
 
+@pytest.mark.parametrize("cmd", [
+    "put the ring on the station pin", "put the ring on the pin of the station",
+    "stick the ring on the station's post", "thread the bearing onto the rod",
+    "slide the ring down the station's shaft",
+])
+def test_the_shafts_other_names_and_a_slide_down_it(cmd):
+    c = _one(cmd, RING)
+    assert _roles(c)[:3] == ("insert", ["bearing_ring"], ["measurement_station"])
+    assert c.goal.part == "shaft"
+
+
+@pytest.mark.parametrize(("cmd", "implied"), [
+    ("apple on the plate", "place"),
+    ("the ring on the peg please", "insert"),
+    ("the ring on the station", "place"),             # the station's flat base
+    ("apple next to the plate", "place"),
+    ("plonk the apple on the plate", None),           # an unknown verb: a guess, confirmed
+    ("the apple", None),                              # no goal
+    ("put the apple on the plate", None),             # a verb says it
+])
+def test_a_verbless_clause_implies_its_action_by_its_structure(cmd, implied):
+    assert _one(cmd, RING if "ring" in cmd else TABLE).implied == implied
+
+
+@pytest.mark.parametrize(("cmd", "roles", "text"), [
+    ("give the cracker box a pour into the coffee can",
+     ("pour", ["cracker_box"], ["master_chef_can"], "in"),
+     "pour the cracker box into the coffee can"),
+    ("give the apple a little push", ("push", ["apple"], None, None), "push the apple"),
+    ("give me the apple", ("hand over", ["apple"], None, None), "give me the apple"),
+])
+def test_give_it_a_pour_is_a_pour(cmd, roles, text):
+    c = _one(cmd)
+    assert (_roles(c), c.text()) == (roles, text)
+    assert parse("give me a hand", TABLE).clauses[0].verb == "give"  # an idiom, not an action
+
+
 def test_the_shaft_of_the_station_is_an_insertion_target():
     c = _one("put the bearing ring onto the shaft of the station", RING)
     assert _roles(c) == ("insert", ["bearing_ring"], ["measurement_station"], "on")

@@ -40,6 +40,7 @@ from core.vlm.schema import SkillSchema
 from core.vlm.semantics import (
     CHAT_MARGIN,
     GOALS,
+    IMPLIED_CONFIDENCE,
     PROTOTYPES,
     T_ACTION,
     T_CHAT,
@@ -204,7 +205,10 @@ class EmbeddedReasoner:
                 skills: list[SkillSchema]) -> MatchResult:
         objs = [o for o in c.objects if not o.negated]
         masked = reading.masked(c)
-        if c.action is None:
+        if c.action is None and c.implied is not None:
+            action, conf = c.implied, IMPLIED_CONFIDENCE
+            how = f"no verb: {c.theme.text} {c.relation} {c.goal.text} reads as {action}"
+        elif c.action is None:
             scores = action_scores(masked)
             chat = scores["chat"]
             best_task = max(v for k, v in scores.items() if k not in ("chat", "observe"))

@@ -28,6 +28,7 @@ from core.vlm.reasoner import CompositionProposal, MatchResult
 from core.vlm.schema import SkillSchema
 from core.vlm.semantics import (
     CHAT_MARGIN,
+    IMPLIED_CONFIDENCE,
     T_ACTION,
     T_CHAT,
     action_scores,
@@ -77,6 +78,9 @@ def command_action(reading: Command, clause: Clause) -> tuple[str | None, float,
     """
     if clause.action is not None:
         return clause.action, 1.0, f"verb {clause.verb!r}"
+    if clause.implied is not None:
+        return clause.implied, IMPLIED_CONFIDENCE, f"no verb: {clause.relation} a goal reads " \
+                                                   f"as {clause.implied}"
     scores = action_scores(reading.masked(clause))
     chat = scores.pop("chat")
     best = nearest_action(scores, clause)
@@ -246,7 +250,8 @@ def check_match(command: str, observation: Observation, skills: list[SkillSchema
                                reason=f"gate: {v.reason}")
         return _clarify(result.score, v.reason, v.slot, what)
     fit = v.fit
-    if clause.action is None:  # a guessed action: how close is the skill's own description
+    if clause.action is None and clause.implied is None:  # a guessed action: how close
+        # is the skill's own description
         sim = skill_similarity(reading.masked(clause), [schema]).get(schema.skill_name, 0.0)
         fit = min(v.fit, 0.5 + 0.5 * max(sim, 0.0))
     return MatchResult("match", skill=result.skill, bindings=dict(result.bindings),

@@ -34,7 +34,8 @@ SYNONYMS: dict[str, tuple[str, ...]] = {
     "bearing_ring": ("bearing ring", "bearing", "ring", "metal ring", "washer"),
     "ring_box": ("ring box", "purple box", "small box", "tray", "bin"),
     "measurement_station": ("measurement station", "measuring station", "station", "shaft",
-                            "peg", "post", "spindle", "test station", "green station"),
+                            "peg", "post", "spindle", "pin", "rod", "pole", "test station",
+                            "green station"),
 }
 """Base label -> phrases naming it (lower case)."""
 

@@ -83,6 +83,7 @@ NEEDS_GOAL = {"arrange": "sort", "slide": "push", "shift": "push"}
 RELATIONS: dict[str, str] = {
     "on": "on", "onto": "on", "on to": "on", "upon": "on", "atop": "on", "on top of": "on",
     "on the top of": "on", "onto the top of": "on", "on top": "on", "over": "over",
+    "down": "on",  # "slide the ring down the shaft"; a later phrase wins ("down beside the plate")
     "in": "in", "into": "in", "in to": "in", "inside": "in", "inside of": "in", "within": "in",
     "to": "to", "at": "to", "over to": "to", "back to": "to", "back in": "in", "back on": "on",
     "toward": "toward", "towards": "toward",
@@ -111,6 +112,9 @@ _REL_WORDS = {"on": "on", "in": "into", "over": "over", "to": "to", "toward": "t
               "right_of": "to the right of", "between": "between", "around": "around",
               "against": "against", "above": "above", "away": "away from"}
 GOAL_RELATIONS = set(_REL_WORDS)
+PLACE_RELATIONS = {"on", "over", "in", "to", "under", "next_to", "behind", "in_front_of",
+                   "left_of", "right_of", "between", "against", "above"}
+"""Relations that put the theme somewhere: a verbless "X <relation> Y" is a placement."""
 DIRECTIONS = {"left", "right", "forward", "forwards", "backward", "backwards", "aside", "away",
               "closer", "sideways", "nearer", "further", "farther", "around"}
 SHAFT_WORDS = {"shaft", "peg", "post", "spindle", "pin", "rod", "pole"}
@@ -249,6 +253,20 @@ class Clause:
                 return "insert"
             return "place"
         return None
+
+    @property
+    def implied(self) -> str | None:
+        """The action of a clause without a verb that still says one: a thing, a spatial
+        relation and a goal ("apple on the plate", "the ring on the peg please") is a placement,
+        an insertion when the goal names the station's shaft. None with a verb, an unknown
+        leading word ("plonk the apple on the plate" is a guess, confirmed first), a copula or
+        a missing role."""
+        if self.verb is not None or self.leading is not None or self.copula or \
+                self.theme is None or self.goal is None or self.relation not in PLACE_RELATIONS:
+            return None
+        if self.relation in ("on", "over") and self.goal.part == "shaft":
+            return "insert"
+        return "place"
 
     def text(self) -> str:
         """The clause as a standalone command (pronouns and elided verbs filled in)."""
@@ -484,8 +502,9 @@ def _objects(toks: list[str], labels: list[str]) -> list[ObjectRef]:
             if window == phrase:
                 if phrase in (("can",), ("tin",)) and _modal_can(toks, i):
                     continue
-                if phrase == ("post",) and i > 0 and toks[i - 1] not in DETERMINERS:
-                    continue
+                if phrase == ("post",) and i > 0 and toks[i - 1] not in DETERMINERS \
+                        and not used[i - 1]:
+                    continue  # "post" a noun after "the" or a name ("the station post")
                 hit = (n, bases, phrase, specific)
                 break
             if len(window) == n and window[:-1] == phrase[:-1] and \
@@ -807,6 +826,35 @@ def _clause(toks: list[str], objs: list[ObjectRef]) -> Clause:
     return c
 
 
+LIGHT_ADJECTIVES = {"quick", "little", "gentle", "good", "small", "careful", "slow", "short",
+                    "light", "firm", "bit", "of"}
+"""Words between "a" and the action noun of "give the box a quick pour"."""
+
+
+def _light_verbs(toks: list[str]) -> list[str]:
+    """"give the box a quick pour into the can" -> "pour the box into the can": the action a
+    light verb's noun names, when it is an action's verb given to an object ("give me the apple"
+    and "give me a hand" stay)."""
+    out = list(toks)
+    for i in range(len(toks)):
+        if i >= len(out) or _lemma(out[i]) != "give":
+            continue
+        for k in range(i + 1, len(out)):
+            if out[k] in (",", "and", "then"):
+                break
+            if out[k] not in ("a", "an"):
+                continue
+            j = k + 1
+            while j < len(out) and out[j] in LIGHT_ADJECTIVES:
+                j += 1
+            given = [w for w in out[i + 1:k] if w not in ("me", "us", "you")]
+            if given and j < len(out) and out[j] != "hand" and \
+                    (_lemma(out[j]) in VERB_CLASS or _lemma(out[j]) in OTHER_ACTIONS):
+                out = out[:i] + [out[j]] + out[i + 1:k] + out[j + 1:]
+            break
+    return out
+
+
 def _roles(c: Clause) -> None:
     """Theme, goal and source of a clause from the relations of its phrases and its verb."""
     live = [o for o in c.objects if not o.negated]
@@ -953,6 +1001,7 @@ def parse(command: str, labels: list[str]) -> Command:
         corrections applied to typos, and every object phrase of the command.
     """
     toks, fixes = normalise(command, labels)
+    toks = _light_verbs(toks)
     cmd = Command(text=command, tokens=toks, corrections=fixes, mood=_mood(toks))
     objs = _objects(toks, labels)
     cmd.objects = objs

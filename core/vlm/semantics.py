@@ -24,6 +24,7 @@ from core.vlm.schema import SkillSchema
 __all__ = [
     "CHAT_MARGIN",
     "GOALS",
+    "IMPLIED_CONFIDENCE",
     "PROTOTYPES",
     "T_ACTION",
     "T_CHAT",
@@ -48,6 +49,10 @@ T_ACTION = 0.42
 Calibrated on all-MiniLM-L6-v2: paraphrases with verbs no table knows score 0.64-0.84 against
 their action ("plonk the apple on the plate" 0.68, "the apple belongs on the plate" 0.76), while
 commands no prototype describes score 0.19-0.38 ("bake a cake" 0.38, random letters 0.19)."""
+IMPLIED_CONFIDENCE = 0.7
+"""Confidence of an action read from a verbless clause's structure ("ring on the peg please":
+a thing, a spatial relation, a goal; :attr:`core.vlm.language.Clause.implied`): above the
+session's confirmation threshold (0.6), below a known verb's 0.9."""
 T_CHAT = 0.45
 """Minimum cosine to a small-talk prototype for a command without verbs to be small talk."""
 CHAT_MARGIN = 0.15
