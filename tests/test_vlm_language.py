@@ -165,3 +165,10 @@ def test_ambiguous_and_unknown_objects_are_kept_as_phrases():
     assert c.theme.candidates == ["potted_meat_can", "master_chef_can"]
     c = _one("put the banana on the plate")
     assert (c.theme.text, c.theme.known, c.theme.candidates) == ("banana", False, [])
+
+
+def test_a_homophone_where_a_verb_must_stand_is_the_verb():
+    r = parse("could you poor the spam into the box", TABLE)
+    assert r.corrections == [("poor", "pour")] and r.clauses[0].action == "pour"
+    r = parse("put the poor apple on the plate", TABLE)  # an adjective: left as it is
+    assert r.corrections == [] and r.clauses[0].action == "place"

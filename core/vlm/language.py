@@ -416,6 +416,21 @@ def _joined() -> dict[str, list[str]]:
     return out
 
 
+HOMOPHONES = {"poor": "pour", "pore": "pour", "plaice": "place"}
+"""Real words written for a verb they sound like; read as the verb only where a verb must stand
+(:func:`_homophone`)."""
+_VERB_SLOT = {"please", "kindly", "and", "then", ",", "you", "now", "first", "also", "to"}
+
+
+def _homophone(toks: list[str], i: int) -> str | None:
+    """The verb ``toks[i]`` was written for ("poor the spam into the box"): a homophone of a verb
+    where a verb must stand (a clause's start, before a determiner), else None."""
+    t = toks[i]
+    if t not in HOMOPHONES or i + 1 >= len(toks) or toks[i + 1] not in DETERMINERS:
+        return None
+    return HOMOPHONES[t] if i == 0 or toks[i - 1] in _VERB_SLOT else None
+
+
 def normalise(text: str, labels: list[str] | None = None) -> tuple[list[str],
                                                                    list[tuple[str, str]]]:
     """Lower-case tokens with contractions expanded and typos corrected; (tokens, corrections)."""
@@ -425,7 +440,12 @@ def normalise(text: str, labels: list[str] | None = None) -> tuple[list[str],
     english = _english()
     joined = _joined()
     out, fixes = [], []
-    for t in toks:
+    for i, t in enumerate(toks):
+        verb = _homophone(toks, i)
+        if verb is not None:
+            fixes.append((t, verb))
+            out.append(verb)
+            continue
         if t in joined and t not in known:
             out.extend(joined[t])
             continue
