@@ -172,3 +172,25 @@ def test_a_homophone_where_a_verb_must_stand_is_the_verb():
     assert r.corrections == [("poor", "pour")] and r.clauses[0].action == "pour"
     r = parse("put the poor apple on the plate", TABLE)  # an adjective: left as it is
     assert r.corrections == [] and r.clauses[0].action == "place"
+
+
+@pytest.mark.parametrize(("cmd", "roles", "text"), [
+    ("put the apple on the box, no, the plate", ("place", ["apple"], ["plate"], "on"),
+     "put the apple on the plate"),
+    ("put the apple, sorry, the spam on the plate",
+     ("place", ["potted_meat_can"], ["plate"], "on"), "put the spam on the plate"),
+    ("put the apple on the box, no wait, next to the plate",
+     ("place", ["apple"], ["plate"], "next_to"), "put the apple next to the plate"),
+    ("put the apple on the plate, not the box", ("place", ["apple"], ["plate"], "on"),
+     "put the apple on the plate not the box"),                  # a negation, not a repair
+    ("put the apple on the plate, then the spam in the box",     # two steps, not a repair
+     ("place", ["apple"], ["plate"], "on"), "put the apple on the plate"),
+])
+def test_a_spoken_repair_replaces_the_phrase_it_takes_back(cmd, roles, text):
+    c = parse(cmd, TABLE).clauses[0]
+    assert (_roles(c), c.text()) == (roles, text)
+
+
+def test_an_arrow_reads_as_to():
+    c = _one("apple -> plate")
+    assert (c.relation, c.implied) == ("to", "place")

@@ -26,6 +26,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import pairwise
 
 from core.vlm.grounding import (
     ACTION_WORDS,
@@ -325,7 +326,9 @@ _CONTRACTIONS = [
 
 
 def _normalise(text: str) -> list[str]:
-    t = text.lower().replace("\u2019", "'").replace("_", " ").replace("-", " ")
+    t = text.lower().replace("\u2019", "'").replace("_", " ")
+    t = re.sub(r"\s*(->|=>|\u2192)\s*", " to ", t)  # "apple -> plate"
+    t = t.replace("-", " ")
     for pat, rep in _CONTRACTIONS:
         t = re.sub(pat, rep, t)
     return re.findall(r"[a-z0-9]+|[,;.!?]", t)
@@ -1011,6 +1014,36 @@ def _with_theme(c: Clause, theme: ObjectRef, labels: list[str]) -> Clause:
     return _read(c.tokens[:at] + _ref_tokens(theme) + c.tokens[at:], labels)
 
 
+REPAIRS = (("no",), ("sorry",), ("i", "mean"), ("actually",), ("rather",), ("or", "rather"),
+           ("no", "wait"), ("wait",), ("oops",))
+"""Words that take back the object phrase just said: "put the apple on the box, no, the plate"."""
+
+
+def _repaired(toks: list[str], labels: list[str]) -> list[str]:
+    """The command with a spoken repair applied: "on the box, no, the plate" -> "on the plate",
+    "the apple, sorry, the banana on the plate" -> "the banana on the plate". A repair is a
+    comma, one of :data:`REPAIRS` (optionally a comma) and an object phrase naming something
+    else, right after another object phrase; the later phrase replaces the earlier one."""
+    objs = _objects(toks, labels)
+    for k, (prev, new) in enumerate(pairwise(objs)):
+        gap = [t for t in toks[prev.end:new.start] if t not in DETERMINERS]
+        if not gap or gap[0] != "," or prev.candidates == new.candidates:
+            continue
+        rel, _, at = _relation_before(toks, prev.end, new.start)
+        if rel is None:
+            said = tuple(t for t in gap if t != ",")
+            fixed = toks[:prev.start] + toks[new.start:new.end]
+        else:  # "on the box, no wait, on the plate": the relation said again
+            said = tuple(t for t in toks[prev.end:at] if t not in (",", *DETERMINERS))
+            was_rel, _, was = _relation_before(toks, objs[k - 1].end if k else 0, prev.start)
+            if was_rel is None:
+                continue  # "the apple, no wait, on the plate": no phrase taken back
+            fixed = toks[:was] + toks[at:new.end]
+        if said in REPAIRS:
+            return _repaired(fixed + toks[new.end:], labels)
+    return toks
+
+
 def parse(command: str, labels: list[str]) -> Command:
     """Read ``command`` against the detected ``labels`` (see the module docstring).
 
@@ -1021,7 +1054,7 @@ def parse(command: str, labels: list[str]) -> Command:
         corrections applied to typos, and every object phrase of the command.
     """
     toks, fixes = normalise(command, labels)
-    toks = _light_verbs(toks)
+    toks = _repaired(_light_verbs(toks), labels)
     cmd = Command(text=command, tokens=toks, corrections=fixes, mood=_mood(toks))
     objs = _objects(toks, labels)
     cmd.objects = objs
