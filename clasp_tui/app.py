@@ -277,11 +277,30 @@ class ClaspApp(App):
             self.action_library()
         elif word in ("/quit", "/exit"):
             self.exit(0)
-        elif word.startswith("/demo add ") and len(line.split()) == 3 \
-                and line.split()[2] in self.assistant.library.names():
-            self.open_refine(line.split()[2])
+        elif (name := self._refine_target(line)) is not None:
+            self.open_refine(name)
         elif word:
             self.run_job("command", lambda stop: self.assistant.handle(line, should_stop=stop))
+
+    def _refine_target(self, line: str) -> str | None:
+        """The skill ``line`` asks one more demonstration of (``/demo add NAME`` or a sentence:
+        "add another demo to pick_and_pour"), which the teaching screen records; else None."""
+        words = line.split()
+        if line.strip().lower().startswith("/demo add ") and len(words) == 3:
+            slash = line.strip()
+        elif line.strip().startswith("/"):
+            return None
+        else:
+            try:
+                intent = self.assistant.intent(line)
+            except Exception:  # a library that cannot be read: the assistant reports it
+                return None
+            slash = intent.slash if intent is not None else None
+            if slash is None or not slash.startswith("/demo add "):
+                return None
+            self.chat.show_event(Event("info", f"read as `{slash}`", {"slash": slash}))
+        name = slash.split()[2]
+        return name if name in self.assistant.library.names() else None
 
     # ------------------------------------------------------------------ actions
     def action_cancel(self) -> None:

@@ -53,8 +53,10 @@ def test_a_via_point_pins_the_trajectory_and_undo_takes_it_back(assistant):
 def test_one_more_demonstration_retrains_the_skill_and_is_checked(assistant):
     lib = assistant.library
     n0 = len(lib.load("pick_and_place").recordings)
-    events = _lines(assistant, "/scene pick_place --seed 5", "/demo add pick_and_place")
+    events = _lines(assistant, "/scene pick_place --seed 5",
+                    "add one more demonstration to pick_and_place")  # read as /demo add
     assert not [e for e in events if e.kind == "error"], [e.message for e in events]
+    assert any(e.data.get("slash") == "/demo add pick_and_place" for e in events)
     added = next(e for e in events if e.kind == "skill_added")
     assert "one more demonstration" in added.message
     skill = lib.load("pick_and_place")
@@ -62,6 +64,9 @@ def test_one_more_demonstration_retrains_the_skill_and_is_checked(assistant):
     assert skill.recordings[-1].meta["style"] == "human"
     captures = sorted((lib.root / "captures").glob("pick_and_place_refine_*.npz"))
     assert captures  # the raw recording is kept on disk
+    undo = _lines(assistant, "undo that")  # the skill changed last
+    assert any("back to version" in e.message for e in undo), [e.message for e in undo]
+    assert len(lib.load("pick_and_place").recordings) == n0
 
 
 def test_refinement_commands_say_their_usage(assistant):

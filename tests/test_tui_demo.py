@@ -163,7 +163,7 @@ def test_accept_trains_reviews_and_saves_the_kept_demonstrations(tmp_path):
 def test_demo_add_in_the_app_retrains_by_teleop_or_the_demonstrator_and_undoes(tmp_path):
     """``/demo add SKILL`` opens the teaching screen for one more demonstration: a kept teleop
     demonstration and F5 retrain the skill as version 2, F6 asks the human-style demonstrator
-    (version 3), ``/undo`` puts version 2 back."""
+    (version 3; asked by a sentence), undoing puts version 2 back."""
     from core.assistant.learn import MAX_DEMOS
 
     lib = SkillLibrary.init(tmp_path / "lib", empty=False)  # the seed skills
@@ -196,8 +196,11 @@ def test_demo_add_in_the_app_retrains_by_teleop_or_the_demonstrator_and_undoes(t
             assert v2.provenance["version"] == 2 and len(v2.recordings) == min(5, MAX_DEMOS)
             assert v2.provenance["changes"][-1].startswith("retrained with one more")
 
-            app.submit("/demo add pick_and_place")
+            app.submit("add another demonstration to pick_and_place")  # a sentence, too
             screen = await opened()
+            assert screen.refine == "pick_and_place"
+            assert any("read as `/demo add pick_and_place`" in str(m)
+                       for _, m in app.chat.log_widget.entries)
             await pilot.press("f6")  # the demonstrator in the app's workcell
             await wait_idle(pilot, app, 300)
             await pilot.pause(0.3)
@@ -206,7 +209,7 @@ def test_demo_add_in_the_app_retrains_by_teleop_or_the_demonstrator_and_undoes(t
             assert len(v3.recordings) == MAX_DEMOS and "the oldest dropped" in \
                 v3.provenance["changes"][-1]
             assert v3.recordings[-1].meta.get("style") == "human"
-            app.submit("/undo pick_and_place")
+            app.submit("undo the last change to pick_and_place")
             await wait_idle(pilot, app, 60)
             assert lib.load("pick_and_place").provenance["version"] == \
                 v3.provenance["version"] - 1

@@ -13,6 +13,7 @@ import numpy as np
 
 from core.assistant.decision import Decision, decide
 from core.assistant.events import Event
+from core.assistant.intents import Intent, library_intent
 from core.assistant.learn import learn_skill
 from core.assistant.plan import CONFIRM_BELOW, act, answer_pending, has_pending
 from core.assistant.preconditions import Check, PreconditionError, check_execution, check_teaching
@@ -232,6 +233,12 @@ class Assistant:
                 answer_pending(self, line, should_stop)
             elif self.pending is not None:
                 self._answer(line, should_stop)
+            elif (intent := self.intent(line)) is not None:  # "add a demo to pick_and_pour"
+                if intent.slash is None:
+                    self.emit("reply", intent.question, text=intent.question)
+                else:
+                    self.emit("info", f"read as `{intent.slash}`", slash=intent.slash)
+                    self._slash(intent.slash)
             else:
                 self.command(line, should_stop)
         except PreconditionError as exc:  # said plainly, with what to do: not an internal error
@@ -242,6 +249,22 @@ class Assistant:
             self.emit("error", f"{type(exc).__name__}: {exc}", reason=str(exc),
                       type=type(exc).__name__)
         return self.events[start:]
+
+    def intent(self, line: str) -> Intent | None:
+        """The slash command a sentence about the library asks for ("add another demonstration
+        to pick_and_pour", "undo that"), a question when it names no skill, or None (a task):
+        :func:`core.assistant.intents.library_intent`."""
+        from core.vlm.semantics import skill_goal
+
+        goals = {s.skill_name: skill_goal(s) for s in self.library.schemas()}
+        return library_intent(line, goals, self.last_skill())
+
+    def last_skill(self) -> str | None:
+        """The skill this session last ran or changed (learned, refined, restored), or None."""
+        for ev in reversed(self.events):
+            if ev.kind in ("execution", "skill_added") and ev.data.get("skill"):
+                return str(ev.data["skill"])
+        return None
 
     def refuse(self, check: Check, message: str) -> None:
         """A command that cannot start: a failed outcome that says why and what to do."""
