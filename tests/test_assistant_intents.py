@@ -38,3 +38,23 @@ def test_an_unnamed_skill_is_the_last_one_else_a_question_with_the_commands():
     assert "`/undo pick_and_place` or `/undo pick_and_pour`" in asked.question
     assert library_intent("undo", {"pick_and_place": "place"}).slash == "/undo pick_and_place"
     assert "no skill" in library_intent("add a demo", {}).question
+
+
+@pytest.mark.parametrize(("line", "move"), [
+    ("move the arm up 5 cm", (0, 0, 0.05)),
+    ("lower the hand a bit", (0, 0, -0.025)),                  # half the default step
+    ("nudge the gripper slightly to the right", (0, -0.025, 0)),
+    ("move the arm forward 2.5 cm and up 1 cm", (0.025, 0, 0.01)),
+    ("move the hand 3cm down", (0, 0, -0.03)),
+    ("raise the arm by 10 mm", (0, 0, 0.01)),
+])
+def test_a_jog_of_the_arm_is_a_move_from_where_the_hand_is(line, move):
+    got = library_intent(line, GOALS).move
+    assert got == pytest.approx(move, abs=1e-12)
+
+
+def test_a_jog_too_far_or_without_a_direction_is_asked_not_run():
+    for line in ("move the arm up 50 cm", "move the arm", "move the arm back to the start"):
+        intent = library_intent(line, GOALS)
+        assert intent.move is None and "`/move X Y Z`" in intent.question
+    assert library_intent("move the apple up", GOALS) is None  # an object: a task

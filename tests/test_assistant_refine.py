@@ -69,6 +69,17 @@ def test_one_more_demonstration_retrains_the_skill_and_is_checked(assistant):
     assert len(lib.load("pick_and_place").recordings) == n0
 
 
+def test_a_jog_sentence_drags_the_arm_and_a_target_past_the_table_is_refused(assistant):
+    before = assistant.ensure_world().arm.tcp_pose()[0]
+    events = _lines(assistant, "move the arm up 3 cm")
+    assert any(e.data.get("slash", "").startswith("/move ") for e in events)
+    after = np.array(next(e for e in events if "arm at" in e.message).data["tcp"])
+    assert np.linalg.norm(after - before - [0, 0, 0.03]) < 0.005
+    ev = assistant.handle(f"/move {after[0]} {after[1]} -0.05")
+    assert ev[-1].kind == "error" and "won't move the hand there" in ev[-1].message
+    assert np.linalg.norm(assistant.world.arm.tcp_pose()[0] - after) < 0.005  # not moved
+
+
 def test_refinement_commands_say_their_usage(assistant):
     for line, usage in (("/via pick_and_place", "/via SKILL PHASE"), ("/move 1 2", "/move X Y Z"),
                         ("/demo pick_and_place", "/demo add SKILL"), ("/undo", "/undo SKILL")):

@@ -10,6 +10,10 @@ reads it first:
   SKILL``;
 - "undo", "revert", "roll back", "go back", "restore" leading the line: ``/undo SKILL``.
 
+- "move the arm up 5 cm", "lower the hand a bit", "move the gripper left": the arm dragged
+  by that much from where its hand is (``/move``, :data:`JOG` when no amount is said), as a
+  via-point (``/via SKILL PHASE``) is taken where the arm stands.
+
 The skill is the one named (its name, or its words with spaces: "pick and pour"), else the one
 whose goal the line names by verb ("another demonstration of pouring" is the skill that pours,
 when one does), else the skill this session used or changed last. With none of those the line
@@ -18,8 +22,11 @@ asks which skill is meant.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from itertools import pairwise
+
+import numpy as np
 
 from core.vlm.grounding import PHASE_VERBS
 from core.vlm.language import lemma, normalise
@@ -34,12 +41,36 @@ LEADING = {"please", "can", "could", "would", "you", "let", "me", "i", "will", "
            "ok", "okay", "now", "then", "so", "and", "kindly", "let's", "us", "we"}
 
 
+ARM_WORDS = {"arm", "hand", "gripper", "tcp", "effector", "robot", "wrist"}
+MOVE_VERBS = {"move", "raise", "lower", "lift", "shift", "bring", "drag", "jog", "nudge", "go",
+              "slide", "push", "pull", "take"}
+DIRECTIONS = {"up": (0, 0, 1), "upward": (0, 0, 1), "upwards": (0, 0, 1), "higher": (0, 0, 1),
+              "down": (0, 0, -1), "downward": (0, 0, -1), "downwards": (0, 0, -1),
+              "lower": (0, 0, -1), "left": (0, 1, 0), "right": (0, -1, 0),
+              "forward": (1, 0, 0), "forwards": (1, 0, 0), "ahead": (1, 0, 0),
+              "away": (1, 0, 0), "back": (-1, 0, 0), "backward": (-1, 0, 0),
+              "backwards": (-1, 0, 0), "closer": (-1, 0, 0)}
+"""Direction words -> unit step in the robot's base frame (x ahead of the base, y to its left,
+z up): what "left" means to a user facing the arm from behind its base, as the camera looks."""
+JOG = 0.05
+"""Step (m) of a jog with no amount said ("move the arm up"); "a bit" / "slightly" is half."""
+UNITS = {"cm": 0.01, "centimetre": 0.01, "centimetres": 0.01, "centimeter": 0.01,
+         "centimeters": 0.01, "mm": 0.001, "millimetre": 0.001, "millimetres": 0.001,
+         "millimeter": 0.001, "millimeters": 0.001, "m": 1.0, "metre": 1.0, "metres": 1.0,
+         "meter": 1.0, "meters": 1.0}
+MAX_JOG = 0.3
+"""Largest jog (m) one sentence may ask: a typo ("50 cm" for "5 cm") is refused, not run."""
+
+
 @dataclass
 class Intent:
-    """What a library sentence asks: the slash command, or a question when the skill is open."""
+    """What a library sentence asks: the slash command, a question when the skill is open, or
+    a jog of the arm's hand (``move``, metres in the base frame: the caller adds it to where the
+    hand is)."""
 
     slash: str | None = None
     question: str | None = None
+    move: tuple[float, float, float] | None = None
 
 
 def library_intent(line: str, goals: dict[str, str], last: str | None = None) -> Intent | None:
@@ -63,6 +94,9 @@ def library_intent(line: str, goals: dict[str, str], last: str | None = None) ->
     body = _after_leading(words)
     if {"not", "never", "without"} & set(words):
         return None  # "don't add a demonstration": nothing to do, and no task either
+    jog = _jog(re.findall(r"\d+(?:\.\d+)?|[a-z]+", raw.replace(",", ".")))
+    if jog is not None:
+        return jog
     if any(tuple(body[:len(p)]) == p for p in UNDO_LEADS):
         kind = "undo"
     elif set(words) & DEMO_NOUNS and (set(words) & MORE or {lemma(w) for w in words}
@@ -81,6 +115,77 @@ def library_intent(line: str, goals: dict[str, str], last: str | None = None) ->
         return Intent(question=f"Which skill should I {what}? "
                                + " or ".join(f"`{slash} {n}`" for n in sorted(goals)) + ".")
     return Intent(slash=f"{slash} {skill}")
+
+
+def _jog(words: list[str]) -> Intent | None:
+    """"move the arm up 5 cm", "forward 2 cm and up 1 cm": the arm's hand to move (a move verb,
+    an arm word, directions each with its amount)."""
+    if not set(words) & ARM_WORDS or not ({lemma(w) for w in words} & MOVE_VERBS
+                                          or words[:1] in (["lower"], ["raise"])):
+        return None
+    step, said = np.zeros(3), False
+    for i, w in enumerate(words):
+        d = DIRECTIONS.get(w)
+        if d is None or (w == "lower" and i == 0) or (w == "back" and
+                                                      words[i + 1:i + 2] == ["to"]):
+            continue
+        amount = _amount(words[i + 1:i + 4]) or _amount(words[max(0, i - 3):i])
+        if amount == -1.0:
+            return _how_far()
+        step += np.asarray(d, float) * (amount or _default(words))
+        said = True
+    if words[:1] in (["lower"], ["raise"]) or (words[:1] == ["lift"] and not said):
+        amount = _amount(words)
+        if amount == -1.0:
+            return _how_far()
+        step[2] += (-1.0 if words[0] == "lower" else 1.0) * (amount or _default(words))
+        said = True
+    if not said:
+        return Intent(question="Which way should I move the arm? Say up, down, left, right, "
+                               "forward or back, and how far (\"move the arm up 5 cm\"); or give "
+                               "the target: `/move X Y Z`.")
+    if np.linalg.norm(step) > MAX_JOG:
+        return _how_far()
+    return Intent(move=(float(step[0]), float(step[1]), float(step[2])))
+
+
+def _how_far() -> Intent:
+    return Intent(question=f"How far should I move the arm? At most {MAX_JOG * 100:.0f} cm at "
+                           "a time (\"move the arm up 5 cm\"), or give the target: "
+                           "`/move X Y Z`.")
+
+
+def _default(words: list[str]) -> float:
+    """:data:`JOG`, or half of it for "a bit", "slightly"."""
+    return JOG / 2 if {"bit", "slightly", "little", "touch", "tad"} & set(words) else JOG
+
+
+def _amount(words: list[str]) -> float | None:
+    """The distance (m) the words say ("5 cm", "20 mm", "5cm"), None if none, -1 past
+    :data:`MAX_JOG` (or not above zero)."""
+    found = None
+    for a, b in pairwise(words):
+        if b in UNITS and _number(a) is not None:
+            found = _number(a) * UNITS[b]
+            break
+    if found is None:
+        for w in words:
+            unit = next((u for u in ("mm", "cm") if w.endswith(u)), None)
+            if unit and _number(w[:-len(unit)]) is not None:
+                found = _number(w[:-len(unit)]) * UNITS[unit]
+                break
+    if found is None:
+        return None
+    return found if 0.0 < found <= MAX_JOG else -1.0
+
+
+def _number(w: str) -> float | None:
+    """A number written in digits ("2.5") or as a small word ("five")."""
+    try:
+        return float(w)
+    except ValueError:
+        return {"one": 1.0, "two": 2.0, "three": 3.0, "four": 4.0, "five": 5.0, "ten": 10.0,
+                "twenty": 20.0}.get(w)
 
 
 def _after_leading(words: list[str]) -> list[str]:

@@ -137,8 +137,13 @@ def add_recordings(assistant, name: str, recordings: list) -> Skill:
 def move_arm(assistant, target, seconds: float = 3.0) -> np.ndarray:
     """Drag the TCP to ``target`` (3,) keeping its orientation, as a person's hand moves the arm
     in gravity compensation; returns where the TCP ended (3,)."""
+    from core.robot.execute import workspace_violation
     from core.robot.teach import Hand
 
+    why = workspace_violation(np.asarray(target, float).reshape(1, 3))
+    if why is not None:
+        raise ValueError("I won't move the hand there: the target "
+                         + why.split(": ", 1)[1].split(" (")[0])
     world = assistant.ensure_world()
     hand = Hand(world)
     hand.attach()

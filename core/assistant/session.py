@@ -234,11 +234,7 @@ class Assistant:
             elif self.pending is not None:
                 self._answer(line, should_stop)
             elif (intent := self.intent(line)) is not None:  # "add a demo to pick_and_pour"
-                if intent.slash is None:
-                    self.emit("reply", intent.question, text=intent.question)
-                else:
-                    self.emit("info", f"read as `{intent.slash}`", slash=intent.slash)
-                    self._slash(intent.slash)
+                self._intent(intent)
             else:
                 self.command(line, should_stop)
         except PreconditionError as exc:  # said plainly, with what to do: not an internal error
@@ -251,13 +247,26 @@ class Assistant:
         return self.events[start:]
 
     def intent(self, line: str) -> Intent | None:
-        """The slash command a sentence about the library asks for ("add another demonstration
-        to pick_and_pour", "undo that"), a question when it names no skill, or None (a task):
-        :func:`core.assistant.intents.library_intent`."""
+        """The slash command a sentence about the library or the arm asks for ("add another
+        demonstration to pick_and_pour", "undo that", "move the arm up 5 cm"), a question when
+        it leaves something open, or None (a task): :func:`~core.assistant.intents.library_intent`.
+        """
         from core.vlm.semantics import skill_goal
 
         goals = {s.skill_name: skill_goal(s) for s in self.library.schemas()}
         return library_intent(line, goals, self.last_skill())
+
+    def _intent(self, intent: Intent) -> None:
+        """Do what a library or arm sentence asks: its slash command, a jog, or its question."""
+        slash = intent.slash
+        if intent.move is not None:  # a jog: from where the hand is now
+            target = self.ensure_world().arm.tcp_pose()[0] + np.asarray(intent.move)
+            slash = "/move " + " ".join(f"{x:.4f}" for x in target)
+        if slash is None:
+            self.emit("reply", intent.question or "", text=intent.question)
+            return
+        self.emit("info", f"read as `{slash}`", slash=slash)
+        self._slash(slash)
 
     def last_skill(self) -> str | None:
         """The skill this session last ran or changed (learned, refined, restored), or None."""
@@ -547,7 +556,9 @@ class Assistant:
             names = ", ".join(self.library.names()) or "none"
             self.emit("reply", f"skills: {names}. Commands: /scene NAME [--seed N], "
                       "/perception vision|manual|truth, /library DIR, /symmetry on|off, "
-                      "/demo add SKILL, /move X Y Z, /via SKILL PHASE, /undo SKILL.",
+                      "/demo add SKILL, /move X Y Z, /via SKILL PHASE, /undo SKILL. Sentences "
+                      "work too: \"add another demonstration to SKILL\", \"undo that\", "
+                      "\"move the arm up 5 cm\".",
                       text=names)
         else:
             shown = f"/{cmd}" if len(cmd) <= 64 else quote(f"/{cmd}", 64)
