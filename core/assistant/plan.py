@@ -143,7 +143,8 @@ def answer_pending(a: Assistant, line: str, should_stop: Stop = None) -> None:
         a.emit("reply", "OK, never mind.", text="cancelled")
         return
     obs = a.last_observation or a.observe()
-    filled = resume(pending["command"], pending.get("slot"), line, obs.labels())
+    filled = resume(pending["command"], pending.get("slot"), line, obs.labels(),
+                    {o.label: o.position for o in obs.objects})
     if filled is None:
         a.command(line, should_stop)
         return

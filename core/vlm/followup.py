@@ -39,6 +39,8 @@ YES = {"yes", "y", "ok", "okay", "sure", "yes please", "go ahead", "do it", "ple
        "yeah", "correct", "right", "confirm", "affirmative", "please", "yes do it", "go"}
 NO = {"no", "n", "nope", "cancel", "not now", "no thanks", "never mind", "nevermind", "stop",
       "don't", "do not", "no thank you", "forget it", "abort"}
+ANY_ONE = {"either", "whichever", "any"}
+"""Answers that leave the choice to the robot ("either", "whichever": the first candidate)."""
 _ORDINALS = {"first": 0, "1st": 0, "second": 1, "2nd": 1, "third": 2, "3rd": 2, "last": -1}
 
 
@@ -77,14 +79,41 @@ def _replace(tokens: list[str], old: list[str], new: list[str]) -> list[str] | N
     return out if hit else None
 
 
-def _object_phrase(answer: str, slot: dict, labels: list[str]) -> list[str] | None:
+SPATIAL = {"left": (1, 1.0), "right": (1, -1.0), "front": (0, 1.0), "far": (0, 1.0),
+           "farthest": (0, 1.0), "furthest": (0, 1.0), "farther": (0, 1.0), "further": (0, 1.0),
+           "back": (0, -1.0), "behind": (0, -1.0), "rear": (0, -1.0), "nearest": (0, -1.0),
+           "closest": (0, -1.0), "near": (0, -1.0), "nearer": (0, -1.0), "closer": (0, -1.0)}
+"""Where-words of an answer -> (axis, sign) of the candidate to take, in the robot's frame as
+the arm's jogs use it (x away from its base, y to its left; near is near the arm): "the one on
+the left" is the candidate furthest to +y."""
+
+
+def _by_place(toks: list[str], cands: list[str], positions: dict | None) -> str | None:
+    """The candidate an answer picks by where it stands ("the one on the left"), or None."""
+    said = [SPATIAL[t] for t in toks if t in SPATIAL]
+    if not said or not positions or not all(c in positions for c in cands):
+        return None
+    axis, sign = said[0]
+    return max(cands, key=lambda c: sign * float(positions[c][axis]))
+
+
+def _object_phrase(answer: str, slot: dict, labels: list[str],
+                   positions: dict | None = None) -> list[str] | None:
     """The object the answer names, as tokens ("the master chef can"), or None."""
     toks, _ = normalise(answer, labels)
     cands = list(slot.get("candidates") or [])
+    placed = _by_place(toks, cands, positions) if cands else None
+    if placed is not None:
+        return ["the", *placed.replace("_", " ").split()]
     if cands:
         for w in toks:
             if w in _ORDINALS:
                 return ["the", *cands[_ORDINALS[w]].replace("_", " ").split()]
+        if set(toks) & ANY_ONE:  # "either", "whichever": the first is as good
+            return ["the", *cands[0].replace("_", " ").split()]
+    head = normalise(str(slot.get("phrase", "")), labels)[0][-1:]
+    if head and "one" in toks:  # "the blue one": the blue can
+        answer = _join([w for t in toks for w in (head if t == "one" else [t])])
     for lb in labels:
         if answer.strip().lower() == lb:
             return ["the", *lb.replace("_", " ").split()]
@@ -114,9 +143,11 @@ def _starts_with_relation(tokens: list[str]) -> bool:
                if RELATIONS[k] not in ("of", "with", "from"))
 
 
-def resume(command: str, slot: dict | None, answer: str, labels: list[str]) -> str | None:
+def resume(command: str, slot: dict | None, answer: str, labels: list[str],
+           positions: dict | None = None) -> str | None:
     """The pending ``command`` with ``answer`` filled into ``slot`` (see the module docstring);
-    None when the answer is not an answer to it (treat it as a new command)."""
+    None when the answer is not an answer to it (treat it as a new command). ``positions``
+    (label -> (3,) position, m, base frame) lets "the one on the left" pick a candidate."""
     if not slot:
         return None
     kind = slot.get("type")
@@ -141,7 +172,7 @@ def resume(command: str, slot: dict | None, answer: str, labels: list[str]) -> s
     if kind == "mention":
         if _is_command(answer, labels):
             return None
-        phrase = _object_phrase(answer, slot, labels)
+        phrase = _object_phrase(answer, slot, labels, positions)
         if phrase is None:
             return None
         old = normalise(str(slot.get("phrase", "")), labels)[0]

@@ -419,6 +419,12 @@ def _joined() -> dict[str, list[str]]:
     return out
 
 
+COMPARATIVES = {f"{base}{end}": base for base, ends in (
+    ("small", ("er", "est")), ("tall", ("er", "est")), ("short", ("er", "est")),
+    ("large", ("r", "st"))) for end in ends} | {"bigger": "big", "biggest": "big",
+                                                "littler": "little", "littlest": "little"}
+"""Size comparatives read as the adjective the object names use: "the smaller can" is the small
+can when two cans are in view."""
 HOMOPHONES = {"poor": "pour", "pore": "pour", "plaice": "place"}
 """Real words written for a verb they sound like; read as the verb only where a verb must stand
 (:func:`_homophone`)."""
@@ -461,7 +467,7 @@ def normalise(text: str, labels: list[str] | None = None) -> tuple[list[str],
             out.append(fix)
         else:
             out.append(t)
-    return out, fixes
+    return [COMPARATIVES.get(t, t) for t in out], fixes
 
 
 # ---------------------------------------------------------------------- object phrases
