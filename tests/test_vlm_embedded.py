@@ -153,3 +153,23 @@ def test_empty_library_and_empty_scene(reasoner, scenes):
     assert r.kind == "no_match" and r.missing == "place"
     r = reasoner.match("put the apple on the plate", Observation([]), SKILLS)
     assert r.kind == "clarify" and "I can see: nothing" in r.question
+
+
+@pytest.mark.parametrize(("command", "source"), [
+    ("pour the left can into the cracker box", "master_chef_can"),          # y 0.25 against 0
+    ("pour the can on the right into the cracker box", "potted_meat_can"),
+    ("pour the can that is on the left into the cracker box", "master_chef_can"),
+    ("pour the can next to the apple into the cracker box", "potted_meat_can"),  # 21 vs 46 cm
+])
+def test_where_words_and_a_locator_pick_one_of_two_cans(reasoner, scenes, command, source):
+    r = reasoner.match(command, scenes["tabletop"], SKILLS)
+    assert (r.kind, r.bindings) == ("match", {"source": source, "target": "cracker_box"})
+
+
+@pytest.mark.parametrize("command", [
+    "pour the far can into the cracker box",          # 47 against 45 cm from the base: too close
+    "pour the can beside the plate into the cracker box",  # both 18 cm from the plate
+])
+def test_a_where_word_that_cannot_tell_asks(reasoner, scenes, command):
+    r = reasoner.match(command, scenes["tabletop"], SKILLS)
+    assert r.kind == "clarify" and r.slot["type"] == "mention"

@@ -51,19 +51,16 @@ def test_answer_fills_the_question(reasoner, command, answer, scene, filled, bin
     ("the blue one", "potted_meat_can"), ("the big one", "master_chef_can"),   # "one": the can
     ("the smaller can", "potted_meat_can"), ("the taller one", "master_chef_can"),
     ("either", "potted_meat_can"),                                            # the first
-    ("the one on the left", "FURTHEST_LEFT"), ("the one nearest to you", "NEAREST"),
+    ("the one on the left", "master_chef_can"), ("the right one", "potted_meat_can"),
 ])
 def test_an_answer_by_look_size_or_place_picks_one_can(reasoner, answer, source):
     obs = SCENES["tabletop"]
     command = "pour the can into the cracker box"
     q = reasoner.match(command, obs, SKILLS)
     positions = {o.label: o.position for o in obs.objects}
-    cans = ["potted_meat_can", "master_chef_can"]
-    want = {"FURTHEST_LEFT": max(cans, key=lambda c: positions[c][1]),
-            "NEAREST": min(cans, key=lambda c: positions[c][0])}.get(source, source)
     got = resume(command, q.slot, answer, obs.labels(), positions)
     r = reasoner.match(got, obs, SKILLS)
-    assert (r.kind, r.bindings) == ("match", {"source": want, "target": "cracker_box"}), got
+    assert (r.kind, r.bindings) == ("match", {"source": source, "target": "cracker_box"}), got
 
 
 def test_a_new_command_is_not_an_answer(reasoner):

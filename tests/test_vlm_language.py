@@ -194,3 +194,28 @@ def test_a_spoken_repair_replaces_the_phrase_it_takes_back(cmd, roles, text):
 def test_an_arrow_reads_as_to():
     c = _one("apple -> plate")
     assert (c.relation, c.implied) == ("to", "place")
+
+
+@pytest.mark.parametrize(("cmd", "where", "direction", "goal"), [
+    ("put the left can on the plate", "left", None, "plate"),     # an adjective, no direction
+    ("pour the can on the right into the box", "right", None, "box"),
+    ("put the can in front on the plate", "front", None, "plate"),
+    ("put the apple on the left", None, "left", None),             # at the end: a direction
+    ("put the can on the left of the plate", None, None, "plate"),  # a relation
+])
+def test_where_words_modify_the_phrase_they_follow_or_precede(cmd, where, direction, goal):
+    c = parse(cmd, TABLE).clauses[0]
+    assert (c.theme.where, c.direction, c.goal.text if c.goal else None) == \
+        (where, direction, goal)
+
+
+@pytest.mark.parametrize(("cmd", "goal", "locator"), [
+    ("put the can next to the apple on the plate", "plate", "apple"),
+    ("pour the can beside the plate into the box", "box", "plate"),
+    ("pour the can that is next to the apple into the box", "box", "apple"),
+    ("put the apple on the plate next to the box", "plate", None),   # the box places the plate
+    ("put the apple next to the plate behind the box", "plate", None),
+])
+def test_a_phrase_after_the_theme_locates_it_when_a_destination_follows(cmd, goal, locator):
+    c = parse(cmd, TABLE).clauses[0]
+    assert (c.goal.text, c.locator.text if c.locator else None) == (goal, locator)

@@ -17,7 +17,7 @@ import numpy as np
 
 from core.perception.types import Observation
 from core.vlm import writer
-from core.vlm.gate import check_match, nearest_action
+from core.vlm.gate import check_match, located, nearest_action
 from core.vlm.language import (
     DETERMINERS,
     FUNCTION,
@@ -290,7 +290,7 @@ class EmbeddedReasoner:
             kind = "held" if o is c.theme else (kinds.get(targets[-1]) if o is c.goal and
                                                 targets else None)
             taken = {q.candidates[0] for q in objs if q is not o and len(q.candidates) == 1}
-            left = narrow(o.candidates, taken, kind, goal)
+            left = narrow(located(o, c, obs), taken, kind, goal)
             if len(left) > 1:
                 return MatchResult("clarify", question=f"Which {o.text} do you mean: "
                                    + " or ".join(left) + "?", score=score,

@@ -23,11 +23,13 @@ own (or does not answer the question), in which case it is handled as one.
 
 from __future__ import annotations
 
+from core.vlm.gate import pick_where
 from core.vlm.language import (
     DETERMINERS,
     OTHER_ACTIONS,
     RELATIONS,
     VERB_CLASS,
+    WHERE,
     lemma,
     normalise,
     parse,
@@ -79,22 +81,12 @@ def _replace(tokens: list[str], old: list[str], new: list[str]) -> list[str] | N
     return out if hit else None
 
 
-SPATIAL = {"left": (1, 1.0), "right": (1, -1.0), "front": (0, 1.0), "far": (0, 1.0),
-           "farthest": (0, 1.0), "furthest": (0, 1.0), "farther": (0, 1.0), "further": (0, 1.0),
-           "back": (0, -1.0), "behind": (0, -1.0), "rear": (0, -1.0), "nearest": (0, -1.0),
-           "closest": (0, -1.0), "near": (0, -1.0), "nearer": (0, -1.0), "closer": (0, -1.0)}
-"""Where-words of an answer -> (axis, sign) of the candidate to take, in the robot's frame as
-the arm's jogs use it (x away from its base, y to its left; near is near the arm): "the one on
-the left" is the candidate furthest to +y."""
-
-
 def _by_place(toks: list[str], cands: list[str], positions: dict | None) -> str | None:
     """The candidate an answer picks by where it stands ("the one on the left"), or None."""
-    said = [SPATIAL[t] for t in toks if t in SPATIAL]
+    said = [t for t in toks if t in WHERE]
     if not said or not positions or not all(c in positions for c in cands):
         return None
-    axis, sign = said[0]
-    return max(cands, key=lambda c: sign * float(positions[c][axis]))
+    return pick_where(cands, said[0], positions)
 
 
 def _object_phrase(answer: str, slot: dict, labels: list[str],

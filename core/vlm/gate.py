@@ -22,8 +22,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from core.perception.types import Observation
-from core.vlm.language import Clause, Command, ObjectRef, parse, relation_words
+from core.vlm.language import WHERE, Clause, Command, ObjectRef, parse, relation_words
 from core.vlm.reasoner import CompositionProposal, MatchResult
 from core.vlm.schema import SkillSchema
 from core.vlm.semantics import (
@@ -43,7 +45,7 @@ from core.vlm.semantics import (
 )
 
 __all__ = ["Verdict", "check_composition", "check_match", "check_roles", "command_action",
-           "mood_problem", "nearest_action"]
+           "located", "mood_problem", "nearest_action", "pick_where"]
 
 
 @dataclass
@@ -110,6 +112,51 @@ def _named(clause: Clause) -> list[ObjectRef]:
     return [o for o in clause.objects if not o.negated]
 
 
+LOCATE_MARGIN = 0.8
+"""A locator picks the candidate nearest to it only when the next is at least 1/0.8 as far."""
+
+
+WHERE_MARGIN = 0.03
+"""A where-word picks the extreme candidate only when the next is at least 3 cm behind it."""
+
+
+def pick_where(candidates: list[str], word: str, positions: dict) -> str | None:
+    """The candidate a where-word picks (:data:`core.vlm.language.WHERE`): the leftmost
+    (largest y), the rightmost, the farthest from the arm's base or the nearest to it (in the
+    table's plane); None when two are within :data:`WHERE_MARGIN` of each other."""
+    axis, sign = WHERE[word]
+
+    def score(c: str) -> float:
+        p = np.asarray(positions[c], float)
+        return sign * (float(np.hypot(p[0], p[1])) if axis == 0 else float(p[1]))
+
+    ranked = sorted(candidates, key=score, reverse=True)
+    if len(ranked) > 1 and score(ranked[0]) - score(ranked[1]) < WHERE_MARGIN:
+        return None
+    return ranked[0]
+
+
+def located(o: ObjectRef, clause: Clause, observation: Observation) -> list[str]:
+    """The candidates of ``o`` left by its where-word ("the left can": :func:`pick_where`) and
+    by the clause's locator: "pour the can beside the plate into the box" means the can nearest
+    the plate (on the table, by centre), when it is clearly the nearest
+    (:data:`LOCATE_MARGIN`); otherwise all."""
+    cands = list(o.candidates)
+    if len(cands) > 1 and o.where is not None and all(c in observation for c in cands):
+        picked = pick_where(cands, o.where, {c: observation.get(c).position for c in cands})
+        cands = [picked] if picked is not None else cands
+    loc = clause.locator
+    if o is not clause.theme or loc is None or loc.label is None or len(cands) < 2 or \
+            loc.label not in observation or not all(c in observation for c in cands):
+        return cands
+    at = observation.get(loc.label).position[:2]
+    d = sorted((float(np.linalg.norm(observation.get(c).position[:2] - at)), c)
+               for c in cands if c != loc.label)
+    if len(d) == 1 or d[0][0] <= LOCATE_MARGIN * d[1][0]:
+        return [d[0][1]]
+    return cands
+
+
 def check_roles(clause: Clause, schema: SkillSchema, bindings: dict[str, str],
                 observation: Observation) -> Verdict:
     """Objects and affordances: the named objects are the bound ones, each in its role."""
@@ -127,7 +174,7 @@ def check_roles(clause: Clause, schema: SkillSchema, bindings: dict[str, str],
         return Verdict(False, f"{schema.skill_name} starts with the object already in the "
                               f"gripper; the {clause.theme.text} is not held", gap=True)
     bound = set(bindings.values())
-    explained = {id(clause.source)} if clause.source is not None else set()
+    explained = {id(o) for o in (clause.source, clause.locator) if o is not None}
     for o in _named(clause):
         if id(o) in explained:
             continue
@@ -139,7 +186,8 @@ def check_roles(clause: Clause, schema: SkillSchema, bindings: dict[str, str],
             taken = {q.candidates[0] for q in _named(clause) if q is not o
                      and len(q.candidates) == 1}
             role = next(r for r, lb in bindings.items() if lb == hit[0])
-            left = narrow(o.candidates, taken, kinds.get(role), skill_goal(schema))
+            left = narrow(located(o, clause, observation), taken, kinds.get(role),
+                          skill_goal(schema))
             if len(left) > 1 or not set(hit) & set(left):
                 return Verdict(False, f"'{o.text}' could mean " + " or ".join(left),
                                slot={"type": "mention", "phrase": o.text,

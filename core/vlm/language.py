@@ -41,6 +41,7 @@ from core.vlm.grounding import (
 
 __all__ = [
     "RELATIONS",
+    "WHERE",
     "Clause",
     "Command",
     "ObjectRef",
@@ -118,6 +119,16 @@ PLACE_RELATIONS = {"on", "over", "in", "to", "under", "next_to", "behind", "in_f
 """Relations that put the theme somewhere: a verbless "X <relation> Y" is a placement."""
 DIRECTIONS = {"left", "right", "forward", "forwards", "backward", "backwards", "aside", "away",
               "closer", "sideways", "nearer", "further", "farther", "around"}
+WHERE: dict[str, tuple[int, float]] = {
+    **dict.fromkeys(("left", "leftmost"), (1, 1.0)),
+    **dict.fromkeys(("right", "rightmost"), (1, -1.0)),
+    **dict.fromkeys(("front", "far", "farthest", "furthest", "farther", "further"), (0, 1.0)),
+    **dict.fromkeys(("back", "behind", "rear", "near", "nearest", "closest", "nearer", "closer"),
+                    (0, -1.0)),
+}
+"""Where-words that pick one of several objects of a kind -> (axis, sign) of the one to take, in
+the robot's frame as the arm's jogs use it (x away from its base, y to its left; near is near
+the arm): "the left can", "the can on the right", "the one nearest to you"."""
 SHAFT_WORDS = {"shaft", "peg", "post", "spindle", "pin", "rod", "pole"}
 PRONOUNS = {"it", "them", "this", "that", "these", "those", "one"}
 WH = {"what", "which", "where", "how", "why", "who", "when", "whose", "whats", "whom"}
@@ -203,6 +214,7 @@ class ObjectRef:
     generic: bool = False
     pronoun: bool = False
     plural: bool = False
+    where: str | None = None
 
     @property
     def label(self) -> str | None:
@@ -230,6 +242,7 @@ class Clause:
     pronoun: str | None = None
     copula: bool = False
     leading: str | None = None
+    locator: ObjectRef | None = None
 
     @property
     def action(self) -> str | None:
@@ -635,6 +648,8 @@ def relation_words(relation: str | None) -> str:
 
 
 # ---------------------------------------------------------------------- relations
+_REL_PHRASES = {tuple(k.split()) for k in RELATIONS} - {("of",), ("with",), ("using",),
+                                                         ("from",), ("to",)}
 _REL_TABLE = sorted(((tuple(k.split()), v) for k, v in RELATIONS.items()), key=lambda t: -len(t[0]))
 
 
@@ -837,16 +852,17 @@ def _clause(toks: list[str], objs: list[ObjectRef]) -> Clause:
         rel, neg, _ = _relation_before(toks, lo, o.start)
         o.relation, o.negated = rel, neg or o.negated
         anchor = o.end
+    said = _where(toks, objs)
     tail = toks[objs[-1].end:] if objs else toks[(v_at or 0) + 1:]
     for w in tail:
         if w in DIRECTIONS:
             c.direction = w
             break
     if c.direction is None and v_at is not None and objs:
-        head = toks[v_at + 1:objs[0].start]
-        for w in head:
-            if w in ("left", "right", "aside", "away", "sideways", "forward", "backward"):
-                c.direction = w
+        for i in range(v_at + 1, objs[0].start):
+            if toks[i] in ("left", "right", "aside", "away", "sideways", "forward",
+                           "backward") and i not in said:
+                c.direction = toks[i]
     pron = [t for i, t in enumerate(toks) if t in PRONOUNS and i not in inside
             and not (t == "that" and i + 1 < len(toks) and toks[i + 1] in ("is", "was"))
             and not (t == "one" and i > 0 and toks[i - 1] not in ("this", "that", "the"))]
@@ -884,6 +900,49 @@ def _light_verbs(toks: list[str]) -> list[str]:
     return out
 
 
+def _where(toks: list[str], objs: list[ObjectRef]) -> set[int]:
+    """Set each phrase's where-word (:data:`WHERE`): "the left can", "the far can", or "the can
+    on the right" / "in front" / "nearest to you" before another phrase of the clause ("pour
+    the can on the right into the box"; at the end, "put the apple on the left" is a
+    direction). Returns the token indices the where-words take."""
+    taken: set[int] = set()
+    for k, o in enumerate(objs):
+        i = o.start - 1
+        if i >= 0 and toks[i] in WHERE and (i == 0 or toks[i - 1] in DETERMINERS):
+            o.where = toks[i]
+            taken.add(i)
+            continue
+        if k + 1 >= len(objs):
+            continue
+        seg, skip = toks[o.end:objs[k + 1].start], 0
+        while skip < len(seg) and seg[skip] in ("that", "which", "is", "are", "standing",
+                                                "sitting"):
+            skip += 1
+        word, n = _trailing_where(seg[skip:])
+        if word is not None:
+            o.where = word
+            taken.update(range(o.end, o.end + skip + n))
+    return taken
+
+
+def _trailing_where(seg: list[str]) -> tuple[str | None, int]:
+    """(where-word, tokens taken) of "on the left", "in front", "at the back", "nearest to
+    you" opening ``seg`` (not "on the left of ...": a relation), else (None, 0)."""
+    def free(n: int) -> bool:
+        return seg[n:n + 1] != ["of"]
+
+    if len(seg) >= 3 and seg[0] in ("on", "at", "to") and seg[1] == "the" and \
+            seg[2] in ("left", "right", "back", "front", "far", "rear") and free(3):
+        return seg[2], 3
+    if seg[:2] == ["in", "front"] and free(2):
+        return "front", 2
+    if seg[:1] and seg[0] in ("nearest", "closest", "farthest", "furthest", "leftmost",
+                              "rightmost"):
+        n = 3 if seg[1:3] in (["to", "you"], ["to", "me"], ["to", "us"]) else 1
+        return seg[0], n
+    return None, 0
+
+
 def _roles(c: Clause) -> None:
     """Theme, goal and source of a clause from the relations of its phrases and its verb."""
     live = [o for o in c.objects if not o.negated]
@@ -908,14 +967,37 @@ def _roles(c: Clause) -> None:
             direct, sources = sources[:1], sources[1:]
     elif c.verb_class is None and not direct and withs:
         direct, withs = withs[:1], withs[1:]
+    if c.verb_class in ("pour", "transfer", "insert") and direct and len(goals) > 1:
+        # "pour the can beside the plate into the box": the phrase right after the theme says
+        # where the theme stands; the goal is the destination after it
+        first = goals[0]
+        between = [t for t in c.tokens[direct[0].end:first.start] if t not in DETERMINERS]
+        later = [g.relation in SUPPORTS for g in goals[1:]]
+        locates = any(later) and (first.relation not in SUPPORTS or all(later))
+        if _relation_only(between) and locates:  # not "on the plate next to the box"
+            c.locator = first
+            goals = goals[1:]
     c.themes = direct
     c.theme = direct[0] if direct else None
     c.goal = goals[0] if goals else None
     c.relation = c.goal.relation if c.goal is not None else None
     c.source = sources[0] if sources else None
-    used = {id(o) for o in (c.theme, c.goal, c.source) if o is not None}
+    used = {id(o) for o in (c.theme, c.goal, c.source, c.locator) if o is not None}
     c.extra = [o for o in live if id(o) not in used and o not in direct[1:]]
     c.extra += [o for o in withs if id(o) not in used and o not in c.extra]
+
+
+SUPPORTS = {"on", "in", "over"}
+"""Relations that name a destination outright: "put the apple on the plate next to the box"
+goes on the plate (the box only says where the plate is)."""
+
+
+def _relation_only(words: list[str]) -> bool:
+    """Whether ``words`` are one relation phrase ("next to", "beside", "that is by")."""
+    while words and words[0] in ("that", "which", "is", "are", "sits", "stands", "standing",
+                                 "sitting", "lying"):
+        words = words[1:]
+    return tuple(words) in _REL_PHRASES
 
 
 def _offset(objs: list[ObjectRef], a: int, b: int) -> list[ObjectRef]:
