@@ -18,7 +18,17 @@ clause
     ``next_to``, ``behind``, ...), source, and whether it is negated ("don't pour ...").
 action
     What a clause asks for: ``place``, ``pour``, ``insert``, ``grasp``, a capability no seed
-    skill has (``stack``, ``push``, ...), or None when no verb settles it (then the embeddings do).
+    skill has (``stack``, ``push``, ...), or None when no verb settles it (then the embeddings do,
+    unless the clause's structure says it: :attr:`Clause.implied`, "apple on the plate").
+where-word and locator
+    What picks one of several objects of a kind: a where-word of the phrase ("the left can", "the
+    can on the right": :data:`WHERE`), or a phrase right after the theme when a destination
+    follows ("pour the can beside the plate into the box": :attr:`Clause.locator`). The
+    positions decide (:func:`core.vlm.gate.located`).
+
+Before the reading, the words are put the way they were meant: typos and homophones where a
+verb must stand ("poor the spam"), size comparatives ("the smaller can"), a light verb ("give
+the box a pour into the can"), a spoken repair ("on the box, no, the plate").
 """
 
 from __future__ import annotations
