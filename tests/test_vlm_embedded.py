@@ -38,6 +38,8 @@ SKILLS = seed_schemas()
      {"object": "apple_2", "target": "plate"}),
     ("apple on the dish please", "tabletop", "pick_and_place",  # no verb: the structure says it
      {"object": "apple", "target": "plate"}),
+    ("take the apple off the table and put it on the plate", "tabletop", "pick_and_place",
+     {"object": "apple", "target": "plate"}),
     ("give the spam a pour into the cracker box", "tabletop", "pick_and_pour",
      {"source": "potted_meat_can", "target": "cracker_box"}),
 ])

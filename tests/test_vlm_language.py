@@ -73,6 +73,7 @@ def test_the_shafts_other_names_and_a_slide_down_it(cmd):
 @pytest.mark.parametrize(("cmd", "implied"), [
     ("apple on the plate", "place"),
     ("the ring on the peg please", "insert"),
+    ("ring -> shaft", "insert"),
     ("the ring on the station", "place"),             # the station's flat base
     ("apple next to the plate", "place"),
     ("plonk the apple on the plate", None),           # an unknown verb: a guess, confirmed
@@ -219,3 +220,8 @@ def test_where_words_modify_the_phrase_they_follow_or_precede(cmd, where, direct
 def test_a_phrase_after_the_theme_locates_it_when_a_destination_follows(cmd, goal, locator):
     c = parse(cmd, TABLE).clauses[0]
     assert (c.goal.text, c.locator.text if c.locator else None) == (goal, locator)
+
+
+def test_the_table_as_a_source_has_no_role():
+    c = _one("transfer the apple from the table to the plate")
+    assert (c.theme.text, c.goal.text, c.source, c.extra) == ("apple", "plate", None, [])

@@ -21,6 +21,7 @@ from core.vlm.gate import check_match, located, nearest_action
 from core.vlm.language import (
     DETERMINERS,
     FUNCTION,
+    SURFACES,
     Clause,
     Command,
     ObjectRef,
@@ -280,6 +281,12 @@ class EmbeddedReasoner:
         why = f"{skill.skill_name} fits ({how})"
         objs = [o for o in c.objects if not o.negated]
         for o in objs:
+            if not o.candidates and o.text in SURFACES:
+                return MatchResult("clarify", question=f"I put things on or in an object I "
+                                   f"see, not on the {o.text} itself. I can see: {seen}. Which "
+                                   "object do you mean?", score=score,
+                                   reason=f"{why} but the {o.text} is no object",
+                                   slot={"type": "mention", "phrase": o.text})
             if not o.candidates:
                 return MatchResult("clarify", question=f"I don't see {_a(o.text)} here. I can "
                                    f"see: {seen}. Which object do you mean?", score=score,

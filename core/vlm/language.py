@@ -139,6 +139,9 @@ WHERE: dict[str, tuple[int, float]] = {
 """Where-words that pick one of several objects of a kind -> (axis, sign) of the one to take, in
 the robot's frame as the arm's jogs use it (x away from its base, y to its left; near is near
 the arm): "the left can", "the can on the right", "the one nearest to you"."""
+SURFACES = {"table", "desk", "counter", "workbench", "bench", "tabletop", "surface", "floor",
+            "worktop"}
+"""What every object stands on: a source of no task ("from the table"), no goal a skill has."""
 SHAFT_WORDS = {"shaft", "peg", "post", "spindle", "pin", "rod", "pole"}
 PRONOUNS = {"it", "them", "this", "that", "these", "those", "one"}
 WH = {"what", "which", "where", "how", "why", "who", "when", "whose", "whats", "whom"}
@@ -288,8 +291,8 @@ class Clause:
         if self.verb is not None or self.leading is not None or self.copula or \
                 self.theme is None or self.goal is None or self.relation not in PLACE_RELATIONS:
             return None
-        if self.relation in ("on", "over") and self.goal.part == "shaft":
-            return "insert"
+        if self.relation in ("on", "over", "to") and self.goal.part == "shaft":
+            return "insert"  # "ring -> shaft"
         return "place"
 
     def text(self) -> str:
@@ -862,6 +865,9 @@ def _clause(toks: list[str], objs: list[ObjectRef]) -> Clause:
         rel, neg, _ = _relation_before(toks, lo, o.start)
         o.relation, o.negated = rel, neg or o.negated
         anchor = o.end
+    # "take the apple off the table": the table holds every object, no role in the task
+    c.objects = [o for o in c.objects if not (o.relation == "from" and not o.candidates
+                                              and o.text in SURFACES)]
     said = _where(toks, objs)
     tail = toks[objs[-1].end:] if objs else toks[(v_at or 0) + 1:]
     for w in tail:
