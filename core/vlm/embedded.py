@@ -37,6 +37,7 @@ from core.vlm.reasoner import (
     validate_composition,
     validate_match,
 )
+from core.vlm.scene_qa import answer as scene_answer
 from core.vlm.schema import SkillSchema
 from core.vlm.semantics import (
     CHAT_MARGIN,
@@ -378,6 +379,10 @@ class EmbeddedReasoner:
 
     def _reply(self, reading: Command, obs: Observation,
                skills: list[SkillSchema]) -> MatchResult:
+        told = scene_answer(reading, obs, skills)
+        if told is not None:
+            return MatchResult("reply", text=told, score=0.9,
+                               reason="a question about the scene or the skills")
         t = set(reading.tokens)
         names = ", ".join(s.skill_name for s in skills) or "none yet"
         known = [o for o in reading.objects if len(o.candidates) == 1]
