@@ -58,3 +58,12 @@ def test_a_jog_too_far_or_without_a_direction_is_asked_not_run():
         intent = library_intent(line, GOALS)
         assert intent.move is None and "`/move X Y Z`" in intent.question
     assert library_intent("move the apple up", GOALS) is None  # an object: a task
+
+
+@pytest.mark.parametrize(("line", "explain"), [
+    ("why did it fail?", True), ("what went wrong", True), ("did it work?", True),
+    ("why is it not working", True), ("why is the apple red?", False),
+])
+def test_a_question_about_the_last_run_is_told_its_outcome(line, explain):
+    intent = library_intent(line, GOALS)
+    assert (intent is not None and intent.explain) == explain

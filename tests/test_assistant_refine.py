@@ -64,6 +64,11 @@ def test_one_more_demonstration_retrains_the_skill_and_is_checked(assistant):
     assert skill.recordings[-1].meta["style"] == "human"
     captures = sorted((lib.root / "captures").glob("pick_and_place_refine_*.npz"))
     assert captures  # the raw recording is kept on disk
+    told = _lines(assistant, "why did it fail?")
+    assert (told[-1].kind, told[-1].message) == ("reply", "Nothing has run yet in this session.")
+    assistant.emit("outcome", "**failed**: apple: not on the plate", success=False)
+    told = _lines(assistant, "what went wrong?")
+    assert told[-1].message == "The last run: **failed**: apple: not on the plate"
     undo = _lines(assistant, "undo that")  # the skill changed last
     assert any("back to version" in e.message for e in undo), [e.message for e in undo]
     assert len(lib.load("pick_and_place").recordings) == n0

@@ -10,6 +10,7 @@ reads it first:
   SKILL``;
 - "undo", "revert", "roll back", "go back", "restore" leading the line: ``/undo SKILL``.
 
+- "why did it fail?", "what went wrong?", "did it work?": the last run's outcome, told again;
 - "move the arm up 5 cm", "lower the hand a bit", "move the gripper left": the arm dragged
   by that much from where its hand is (``/move``, :data:`JOG` when no amount is said), as a
   via-point (``/via SKILL PHASE``) is taken where the arm stands.
@@ -64,17 +65,18 @@ MAX_JOG = 0.3
 
 @dataclass
 class Intent:
-    """What a library sentence asks: the slash command, a question when the skill is open, or
-    a jog of the arm's hand (``move``, metres in the base frame: the caller adds it to where the
-    hand is)."""
+    """What a library sentence asks: the slash command, a question when the skill is open, a
+    jog of the arm's hand (``move``, metres in the base frame: the caller adds it to where the
+    hand is), or the last run's outcome told again (``explain``)."""
 
     slash: str | None = None
     question: str | None = None
     move: tuple[float, float, float] | None = None
+    explain: bool = False
 
 
 def library_intent(line: str, goals: dict[str, str], last: str | None = None) -> Intent | None:
-    """The slash command ``line`` asks for, a question, or None (not about the library).
+    """What ``line`` asks of the library, the arm or the last run, or None (a task).
 
     Parameters
     ----------
@@ -92,6 +94,8 @@ def library_intent(line: str, goals: dict[str, str], last: str | None = None) ->
     toks, _ = normalise(raw.replace("_", " "))
     words = [t for t in toks if t.isalnum()]
     body = _after_leading(words)
+    if _asks_outcome(words):
+        return Intent(explain=True)
     if {"not", "never", "without"} & set(words):
         return None  # "don't add a demonstration": nothing to do, and no task either
     jog = _jog(re.findall(r"\d+(?:\.\d+)?|[a-z]+", raw.replace(",", ".")))
@@ -186,6 +190,20 @@ def _number(w: str) -> float | None:
     except ValueError:
         return {"one": 1.0, "two": 2.0, "three": 3.0, "four": 4.0, "five": 5.0, "ten": 10.0,
                 "twenty": 20.0}.get(w)
+
+
+OUTCOME_QUESTIONS = (("why", "did"), ("why", "didn"), ("why", "was"), ("why", "is"),
+                     ("what", "went", "wrong"), ("what", "happened"), ("did", "it", "work"),
+                     ("did", "it", "succeed"), ("did", "it", "fail"), ("did", "that", "work"),
+                     ("how", "did", "it", "go"), ("was", "it", "successful"))
+"""Openings of a question about the last run ("why did it fail?", "what went wrong?")."""
+
+
+def _asks_outcome(words: list[str]) -> bool:
+    """"why did it fail?", "what went wrong", "did it work?": about the last run, when no object
+    is named after the opening ("why did the apple fall" is answered the same way)."""
+    return any(tuple(words[:len(p)]) == p for p in OUTCOME_QUESTIONS) and \
+        not (words[:2] == ["why", "is"] and "not" not in words)
 
 
 def _after_leading(words: list[str]) -> list[str]:

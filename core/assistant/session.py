@@ -259,6 +259,12 @@ class Assistant:
     def _intent(self, intent: Intent) -> None:
         """Do what a library or arm sentence asks: its slash command, a jog, or its question."""
         slash = intent.slash
+        if intent.explain:  # "why did it fail?": the last outcome, said again
+            last = next((ev for ev in reversed(self.events) if ev.kind == "outcome"), None)
+            told = "Nothing has run yet in this session." if last is None else \
+                f"The last run: {last.message}"
+            self.emit("reply", told, text=told)
+            return
         if intent.move is not None:  # a jog: from where the hand is now
             target = self.ensure_world().arm.tcp_pose()[0] + np.asarray(intent.move)
             slash = "/move " + " ".join(f"{x:.4f}" for x in target)
