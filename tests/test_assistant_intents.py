@@ -58,6 +58,7 @@ def test_a_jog_too_far_or_without_a_direction_is_asked_not_run():
         intent = library_intent(line, GOALS)
         assert intent.move is None and "`/move X Y Z`" in intent.question
     assert library_intent("move the apple up", GOALS) is None  # an object: a task
+    assert library_intent("lift the apple with the robot arm", GOALS) is None
 
 
 @pytest.mark.parametrize(("line", "explain"), [

@@ -1,4 +1,4 @@
-"""Sentences about the skill library, read as the slash command they ask for.
+"""Sentences about the skill library, the arm and the last run, read as what they ask for.
 
 A user who has just watched a pour miss types "add another demonstration to pick_and_pour" or
 "undo that", not ``/demo add pick_and_pour``. Read as a task, such a line is nonsense ("What
@@ -8,12 +8,12 @@ reads it first:
 - a demonstration noun ("demonstration", "demo", "example") with a verb that gives one ("add",
   "record", "show", "give", "do", "take", "teach") or with "another" / "one more": ``/demo add
   SKILL``;
-- "undo", "revert", "roll back", "go back", "restore" leading the line: ``/undo SKILL``.
-
+- "undo", "revert", "roll back", "go back", "restore" leading the line: ``/undo SKILL``;
 - "why did it fail?", "what went wrong?", "did it work?": the last run's outcome, told again;
 - "move the arm up 5 cm", "lower the hand a bit", "move the gripper left": the arm dragged
   by that much from where its hand is (``/move``, :data:`JOG` when no amount is said), as a
-  via-point (``/via SKILL PHASE``) is taken where the arm stands.
+  via-point (``/via SKILL PHASE``) is taken where the arm stands; a line that names an object
+  ("lift the apple with the arm") is a task, not a jog.
 
 The skill is the one named (its name, or its words with spaces: "pick and pour"), else the one
 whose goal the line names by verb ("another demonstration of pouring" is the skill that pours,
@@ -30,7 +30,7 @@ from itertools import pairwise
 import numpy as np
 
 from core.vlm.grounding import PHASE_VERBS
-from core.vlm.language import lemma, normalise
+from core.vlm.language import lemma, normalise, parse
 
 __all__ = ["Intent", "library_intent"]
 
@@ -98,9 +98,10 @@ def library_intent(line: str, goals: dict[str, str], last: str | None = None) ->
         return Intent(explain=True)
     if {"not", "never", "without"} & set(words):
         return None  # "don't add a demonstration": nothing to do, and no task either
-    jog = _jog(re.findall(r"\d+(?:\.\d+)?|[a-z]+", raw.replace(",", ".")))
-    if jog is not None:
-        return jog
+    if not any(o.known for o in parse(raw, []).objects):  # "lift the apple with the arm"
+        jog = _jog(re.findall(r"\d+(?:\.\d+)?|[a-z]+", raw.replace(",", ".")))
+        if jog is not None:
+            return jog
     if any(tuple(body[:len(p)]) == p for p in UNDO_LEADS):
         kind = "undo"
     elif set(words) & DEMO_NOUNS and (set(words) & MORE or {lemma(w) for w in words}
