@@ -8,10 +8,11 @@ are bound to) and from the skills' schemas, never from a guess.
 Relations, in the table's plane and by height (positions are centres, sizes axis-aligned
 extents, m):
 
-- ``on`` / ``in`` / ``over``: the object's centre over the other's footprint (its larger
-  horizontal half-size, :data:`FOOTPRINT_MARGIN` more) and its bottom no lower than
-  :data:`SUNK` below the other's top (a thing *in* a box stands on the box's floor, below its
-  rim, hence ``in`` also takes a centre below the top);
+- ``on`` / ``over`` and ``in``: the preconditions' own tests, so a question and a command's
+  "the goal already holds" never disagree (:func:`core.assistant.preconditions.rests_on`:
+  bottom at the other's top, centre over its turned footprint;
+  :func:`~core.assistant.preconditions.inside`: within an open container's walls, below its
+  rim);
 - ``next_to``: footprints at most :data:`NEAR` apart;
 - ``left_of`` / ``right_of`` / ``behind`` / ``in_front_of``: the robot's frame (y to its left,
   x away from its base), by at least the two half-sizes' mean along that axis.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.assistant.preconditions import inside, rests_on
 from core.perception.types import DetectedObject, Observation
 from core.vlm.language import Command, relation_words
 from core.vlm.schema import SkillSchema
@@ -28,8 +30,6 @@ from core.vlm.semantics import skill_goal
 
 __all__ = ["answer", "relation_holds"]
 
-FOOTPRINT_MARGIN = 0.01
-SUNK = 0.02
 NEAR = 0.10
 GOAL_WORDS = {"place": "places", "pour": "pours", "insert": "inserts", "grasp": "grasps"}
 
@@ -41,14 +41,12 @@ def _radius(o: DetectedObject) -> float:
 def relation_holds(a: DetectedObject, relation: str, b: DetectedObject) -> bool | None:
     """Whether ``a`` stands ``relation`` ``b`` (see the module docstring); None for a relation
     this module does not judge."""
+    if relation in ("on", "over"):
+        return rests_on(a, b)
+    if relation == "in":
+        return inside(a, b)
     pa, pb = np.asarray(a.position, float), np.asarray(b.position, float)
     gap = float(np.hypot(*(pa[:2] - pb[:2])))
-    if relation in ("on", "in", "over"):
-        top_b = pb[2] + 0.5 * float(b.size[2])
-        bottom_a = pa[2] - 0.5 * float(a.size[2])
-        over = gap <= _radius(b) + FOOTPRINT_MARGIN
-        return bool(over and (bottom_a >= top_b - SUNK or (relation == "in" and pa[2] > pb[2]
-                                                            - 0.5 * float(b.size[2]))))
     if relation == "next_to":
         return bool(gap - _radius(a) - _radius(b) <= NEAR)
     sides = {"left_of": (1, 1.0), "right_of": (1, -1.0), "behind": (0, 1.0),
